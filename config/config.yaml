@@ -1,0 +1,66 @@
+# Embedded default: procedural CoralVLM data, the tiny Qwen2.5-VL base, the
+# MuJoCo pool and an emulated pool twin for hardware. Every key is documented
+# in config/README.md and validated against workflow/schemas/ when the
+# Snakefile is parsed.
+
+# Cap on BLAS/torch/OpenMP threads inside one job; results that depend on the
+# thread count (training) are reproducible only with the same value.
+threads_per_job: 2
+
+data:
+  source: procedural # procedural | release
+  release:
+    root: null # folder holding the manifest and images (source: release)
+    manifest: manifest.jsonl # relative to root: .jsonl, .csv or .parquet
+  generator:
+    seed: 2025
+    image_size: 112
+    synthetic_counts:
+      healthy: 460
+      partial_bleaching: 928
+      severe_bleaching: 494
+      dead: 596
+    wild_complete_counts:
+      healthy: 40
+      partial_bleaching: 36
+      severe_bleaching: 2
+      dead: 9
+    wild_indeterminate: 13
+    physical_views_per_target: 24
+    # Share of each primitive among generated synthetic records.
+    primitive_mix:
+      orbit: 0.26
+      patch: 0.17
+      survey: 0.31
+      top_view: 0.26
+    # The wild split is class-concentrated, as in the paper.
+    wild_primitive_mix:
+      orbit: 0.06
+      patch: 0.05
+      survey: 0.84
+      top_view: 0.05
+  split:
+    seed: 42
+    per_class: 448
+    fractions:
+      train: 0.8
+      val: 0.1
+      test: 0.1
+  dhash:
+    hash_size: 8
+    near_duplicate_max_distance: 5
+    fail_on_near_duplicate: false
+
+scoring:
+  iou_threshold: 0.5
+  keeping_threshold: 0.8
+  orbit_min_span_deg: 150.0
+  patch_standoff_m: 0.30
+  # Named acceptance settings for patch and survey (Table III). `main_setting`
+  # names the one used for Tables II and IV.
+  main_setting: Main
+  settings:
+    Main: {patch_min_fraction: 0.80, patch_tolerance_m: 0.05, survey_min_span_m: 3.50}
+    Mild: {patch_min_fraction: 0.90, patch_tolerance_m: 0.04, survey_min_span_m: 3.70}
+    Medium: {patch_min_fraction: 0.90, patch_tolerance_m: 0.03, survey_min_span_m: 3.80}
+    Strict: {patch_min_fraction: 0.95, patch_tolerance_m: 0.02, survey_min_span_m: 4.00}

@@ -1,0 +1,91 @@
+"""Atomic, deterministic file writing shared by every stage.
+
+A job that fails leaves no partial output: everything is written to a temporary
+file in the destination folder and renamed into place only when complete.
+Parquet files are written without wall-clock metadata so that the same table
+gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
+    """Yield a temporary path next to `path`; rename it onto `path` on success."""
+    dest = Path(path)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=suffix or ".tmp", dir=dest.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, dest)
+    finally:
+        if tmp_path.exists():
+            tmp_path.unlink()
+
+
+def write_text(path: str | os.PathLike, text: str) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def write_json(path: str | os.PathLike, obj: Any) -> None:
+    write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n")
+
+
+def _json_default(value: Any) -> Any:
+    if hasattr(value, "item"):  # numpy scalars
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def write_parquet(
+    path: str | os.PathLike,
+    table: pd.DataFrame | pa.Table,
+    metadata: dict[str, Any] | None = None,
+) -> None:
+    """Write a Parquet file atomically and byte-reproducibly.
+
+    `metadata` is stored as JSON strings in the file's key-value metadata under
+    `coralplan.<key>`; read it back with `read_parquet_metadata`.
+    """
+    if isinstance(table, pd.DataFrame):
+        table = pa.Table.from_pandas(table, preserve_index=False)
+    if metadata:
+        existing = dict(table.schema.metadata or {})
+        for key, value in metadata.items():
+            existing[f"coralplan.{key}".encode()] = json.dumps(
+                value, sort_keys=True, default=_json_default
+            ).encode()
+        table = table.replace_schema_metadata(existing)
+    with atomic_path(path, suffix=".parquet") as tmp:
+        pq.write_table(table, tmp, compression="zstd", write_statistics=False)
+
+
+def read_parquet(path: str | os.PathLike) -> pd.DataFrame:
+    return pq.read_table(path).to_pandas()
+
+
+def read_parquet_metadata(path: str | os.PathLike) -> dict[str, Any]:
+    raw = pq.read_schema(path).metadata or {}
+    out = {}
+    for key, value in raw.items():
+        name = key.decode()
+        if name.startswith("coralplan."):
+            out[name.removeprefix("coralplan.")] = json.loads(value)
+    return out

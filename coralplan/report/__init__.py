@@ -1,0 +1,1 @@
+"""Rendering of tables, figures and the comparison with the published paper."""

@@ -1,0 +1,1 @@
+"""Pure scoring functions shared by simulation and hardware (paper, Sec. IV-C/D)."""

@@ -1,0 +1,73 @@
+"""Config validation and hashing, shared by the Snakefile and the tests.
+
+Each top-level config section is checked against its own JSON schema in
+`workflow/schemas/<section>.schema.yaml`, with defaults filled in. Errors name
+the section and the key path, and stop the run before any job.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import yaml
+
+from coralplan.paths import REPO_ROOT
+
+SCHEMA_DIR = REPO_ROOT / "workflow" / "schemas"
+
+
+class ConfigError(ValueError):
+    """A config key is missing, unknown or of the wrong value."""
+
+
+def _with_defaults(validator_class):
+    validate_properties = validator_class.VALIDATORS["properties"]
+
+    def set_defaults(validator, properties, instance, schema):
+        if isinstance(instance, dict):
+            for name, subschema in properties.items():
+                if "default" in subschema and name not in instance:
+                    instance[name] = json.loads(json.dumps(subschema["default"]))
+        yield from validate_properties(validator, properties, instance, schema)
+
+    return jsonschema.validators.extend(validator_class, {"properties": set_defaults})
+
+
+_Validator = _with_defaults(jsonschema.Draft202012Validator)
+
+
+def load_schema(name: str, schema_dir: Path | None = None) -> dict:
+    with open((schema_dir or SCHEMA_DIR) / f"{name}.schema.yaml", encoding="utf-8") as fh:
+        return yaml.safe_load(fh)
+
+
+def validate_config(config: dict[str, Any], basedir: str | Path | None = None) -> dict[str, Any]:
+    """Validate `config` in place (filling defaults); raise ConfigError naming the key."""
+    schema_dir = Path(basedir) / "schemas" if basedir else SCHEMA_DIR
+    top = load_schema("config", schema_dir)
+    _check(config, top, "config")
+    for section in top["properties"]:
+        sub = schema_dir / f"{section}.schema.yaml"
+        if sub.exists() and isinstance(config.get(section), dict):
+            _check(config[section], load_schema(section, schema_dir), section)
+    return config
+
+
+def _check(instance: Any, schema: dict, where: str) -> None:
+    errors = sorted(_Validator(schema).iter_errors(instance), key=lambda e: list(e.path))
+    if errors:
+        lines = []
+        for err in errors:
+            key = ".".join([where, *map(str, err.absolute_path)])
+            lines.append(f"config key '{key}': {err.message}")
+        raise ConfigError("invalid configuration:\n  " + "\n  ".join(lines))
+
+
+def config_hash(config: dict[str, Any]) -> str:
+    """Short stable hash of the resolved config, stamped on every table."""
+    blob = json.dumps(config, sort_keys=True, default=str).encode()
+    return hashlib.sha256(blob).hexdigest()[:12]

@@ -1,0 +1,1 @@
+# Rules of the hardware stage (see docs/contracts.md).

@@ -1,0 +1,1 @@
+# Rules of the planner stage (see docs/contracts.md).

@@ -1,0 +1,1 @@
+# Rules of the scoring stage (see docs/contracts.md).

@@ -1,0 +1,1 @@
+# Rules of the sim stage (see docs/contracts.md).
