@@ -47,7 +47,9 @@ class Criteria:
             thresholds = scoring_cfg["settings"][name]
         except KeyError:
             known = ", ".join(scoring_cfg["settings"])
-            raise KeyError(f"scoring setting '{name}' is not in config scoring.settings ({known})")
+            raise KeyError(
+                f"scoring setting '{name}' is not in config scoring.settings ({known})"
+            ) from None
         return cls(
             name=name,
             iou_threshold=scoring_cfg["iou_threshold"],
@@ -182,10 +184,12 @@ def score_episode(
 FOUR_WAY = (("1", "1"), ("1", "0"), ("0", "1"), ("0", "0"))
 
 
-def four_way_counts(S: Iterable[int], O: Iterable[int]) -> tuple[int, int, int, int]:  # noqa: N803
+def four_way_counts(
+    selection: Iterable[int], observation: Iterable[int]
+) -> tuple[int, int, int, int]:
     """Counts ordered (S=1,O=1), (1,0), (0,1), (0,0), as the paper prints them."""
-    s = np.asarray(list(S), dtype=int)
-    o = np.asarray(list(O), dtype=int)
+    s = np.asarray(list(selection), dtype=int)
+    o = np.asarray(list(observation), dtype=int)
     return (
         int(((s == 1) & (o == 1)).sum()),
         int(((s == 1) & (o == 0)).sum()),
