@@ -54,7 +54,25 @@ def validate_config(config: dict[str, Any], basedir: str | Path | None = None) -
         sub = schema_dir / f"{section}.schema.yaml"
         if sub.exists() and isinstance(config.get(section), dict):
             _check(config[section], load_schema(section, schema_dir), section)
+    _check_cross_keys(config)
     return config
+
+
+def _check_cross_keys(config: dict[str, Any]) -> None:
+    """Rules a JSON schema cannot express naturally."""
+    scoring = config["scoring"]
+    if scoring["main_setting"] not in scoring["settings"]:
+        raise ConfigError(
+            f"config key 'scoring.main_setting': '{scoring['main_setting']}' is not one of "
+            f"scoring.settings ({', '.join(scoring['settings'])})"
+        )
+    data = config["data"]
+    if data["source"] == "release" and not data["release"]["root"]:
+        raise ConfigError("config key 'data.release.root': required when data.source is 'release'")
+    fractions = data["split"]["fractions"]
+    total = sum(fractions.values())
+    if abs(total - 1.0) > 1e-9:
+        raise ConfigError(f"config key 'data.split.fractions': fractions sum to {total}, not 1")
 
 
 def _check(instance: Any, schema: dict, where: str) -> None:

@@ -3,9 +3,13 @@
 # wants no `def` in rule files) or in the `coralplan` package.
 
 import importlib
+import json
+import sys
+from pathlib import Path
 
-from snakemake.utils import min_version, validate
+from snakemake.utils import min_version
 
+from coralplan.data.targets import SPLIT_NAMES
 from coralplan.workflow import config_hash, validate_config
 
 min_version("9.0")
@@ -13,11 +17,12 @@ min_version("9.0")
 
 # Validation raises before any job runs, naming the offending key; defaults
 # from the schemas are filled in so rules can index config directly.
-validate_config(config, workflow.basedir)
+validate_config(config, Path(workflow.basedir) / "workflow")
 
 CONFIG_HASH = config_hash(config)
 THREADS = config["threads_per_job"]
-PY = "python -m"
+# Jobs run the interpreter that runs Snakemake, so a non-activated venv works.
+PY = f"{sys.executable} -m"
 
 # Stages whose `coralplan.<stage>.targets.final_targets(config)` feed `rule all`.
 STAGES = ["data"]

@@ -1,0 +1,1 @@
+"""CoralVLM records: generation or loading, validation, wild screening, splits, dHash."""

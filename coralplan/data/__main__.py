@@ -1,0 +1,152 @@
+"""Entry points of the data stage: `python -m coralplan.data <command> ...`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+from coralplan import vocab
+from coralplan.data import dhash, records, splits
+from coralplan.io import read_parquet, write_parquet, write_text
+from coralplan.report.provenance import provenance
+from coralplan.report.tables import Table, fmt_pct, write_table
+from coralplan.runtime import pin_threads
+
+log = logging.getLogger("coralplan.data")
+DEV_TEST_PAIRS = (("train", "test"), ("val", "test"))
+
+
+def cmd_records(args: argparse.Namespace) -> None:
+    cfg = json.loads(args.config_json)
+    out_dir = Path(args.out_dir)
+    if cfg["source"] == "release":
+        table = records.load_release(
+            Path(cfg["release"]["root"]), cfg["release"]["manifest"], out_dir
+        )
+        source = f"release:{cfg['release']['root']}"
+    else:
+        from coralplan.data.generator import generate
+
+        table = records.normalise_columns(generate(cfg, out_dir))
+        records.validate_records(table, out_dir)
+        source = "procedural"
+    counts = table.groupby(["source", "complete"]).size()
+    log.info("records by source/complete:\n%s", counts.to_string())
+    write_parquet(out_dir / "records.parquet", table, metadata={"data_source": source})
+
+
+def cmd_splits(args: argparse.Namespace) -> None:
+    cfg = json.loads(args.config_json)
+    out_dir = Path(args.out_dir)
+    table = read_parquet(args.records)
+    parts, excluded = splits.make_splits(table, cfg["split"])
+    summary = splits.split_summary(parts)
+    log.info("split summary:\n%s", summary.to_string())
+    for name, frame in parts.items():
+        write_parquet(out_dir / "splits" / f"{name}.parquet", frame)
+    write_text(out_dir / "excluded_wild.csv", excluded.to_csv(index=False))
+    write_table(out_dir / "split_report", _split_table(summary), provenance({"data": cfg}))
+
+
+def _split_table(summary) -> Table:
+    columns = ["Split", "Records", *[vocab.label("health", h) for h in vocab.HEALTH]]
+    columns += [f"{vocab.label('primitive', p)} (%)" for p in vocab.PRIMITIVES]
+    table = Table(
+        name="splits",
+        caption="CoralVLM splits: records per health class and primitive shares.",
+        columns=columns,
+    )
+    for row in summary.to_dict("records"):
+        table.add(
+            row["split"],
+            row["n"],
+            *[row[f"n_{h}"] for h in vocab.HEALTH],
+            *[fmt_pct(row[f"share_{p}"]) for p in vocab.PRIMITIVES],
+        )
+    return table
+
+
+def cmd_dhash(args: argparse.Namespace) -> None:
+    cfg = json.loads(args.config_json)
+    data_root = Path(args.data_root)
+    out_dir = Path(args.out_dir)
+    frames = [read_parquet(Path(args.splits_dir) / f"{name}.parquet") for name in splits.SPLITS]
+    rows = []
+    for frame in frames:
+        for rid, image, split in zip(
+            frame["record_id"], frame["image"], frame["split"], strict=True
+        ):
+            rows.append(
+                {
+                    "record_id": rid,
+                    "split": split,
+                    "dhash": dhash.dhash_hex(data_root / image, cfg["dhash"]["hash_size"]),
+                }
+            )
+    import pandas as pd
+
+    hashes = pd.DataFrame(rows).sort_values(["split", "record_id"]).reset_index(drop=True)
+    distances = dhash.pair_distances(hashes, DEV_TEST_PAIRS)
+    summary, histogram = dhash.distance_summary(distances)
+    limit = cfg["dhash"]["near_duplicate_max_distance"]
+    near = dhash.near_duplicates(hashes, DEV_TEST_PAIRS, limit)
+    log.info("dHash pairs:\n%s\nnear-duplicates (<= %d): %d", summary.to_string(), limit, len(near))
+    if len(near) and cfg["dhash"]["fail_on_near_duplicate"]:
+        log.error("near-duplicate pairs:\n%s", near.to_string(index=False))
+        raise SystemExit(
+            f"{len(near)} train/val-test image pair(s) at dHash distance <= {limit} "
+            "(data.dhash.fail_on_near_duplicate is true); see the log for the pairs"
+        )
+    write_parquet(out_dir / "dhash.parquet", hashes)
+    write_text(out_dir / "near_duplicates.csv", near.to_csv(index=False))
+    write_text(out_dir / "dhash_histogram.csv", histogram.to_csv(index=False))
+    table = Table(
+        name="dhash",
+        caption=(
+            "64-bit dHash Hamming distances between the synthetic test split and the "
+            f"development splits; near-duplicate = distance <= {limit}."
+        ),
+        columns=["Pairs", "Count", "Minimum distance", f"Pairs at <= {limit}"],
+    )
+    for row in summary.to_dict("records"):
+        key = row["pairs"]
+        n_near = len(near) if key == "all" else int((near["pair"] == key).sum())
+        table.add(key, row["n_pairs"], row["min_distance"], n_near)
+    write_table(out_dir / "dhash_report", table, provenance({"data": cfg}))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m coralplan.data")
+    parser.add_argument("--threads", type=int, default=1)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("records", help="generate or load, validate and write the records")
+    p.add_argument("--config-json", required=True, help="the data section of the config")
+    p.add_argument("--out-dir", required=True)
+    p.set_defaults(func=cmd_records)
+    p = sub.add_parser("splits", help="wild screening and the balanced stratified split")
+    p.add_argument("--records", required=True)
+    p.add_argument("--config-json", required=True)
+    p.add_argument("--out-dir", required=True)
+    p.set_defaults(func=cmd_splits)
+    p = sub.add_parser("dhash", help="dHash of the dev/test images and the near-duplicate check")
+    p.add_argument("--data-root", required=True)
+    p.add_argument("--splits-dir", required=True)
+    p.add_argument("--config-json", required=True)
+    p.add_argument("--out-dir", required=True)
+    p.set_defaults(func=cmd_dhash)
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.INFO, format="%(asctime)s %(name)s %(message)s", stream=sys.stderr
+    )
+    pin_threads(args.threads)
+    try:
+        args.func(args)
+    except (records.RecordError, splits.SplitError) as exc:
+        raise SystemExit(f"error: {exc}") from None
+
+
+if __name__ == "__main__":
+    main()
