@@ -1,0 +1,385 @@
+"""Base model, processor, prompt and constrained decoding of CoralPlan.
+
+The tiny base and a local Qwen2.5-VL-7B-Instruct folder go through the same
+code path: `Qwen2_5_VLForConditionalGeneration.from_pretrained(folder)`,
+`AutoTokenizer` and `AutoImageProcessor`. `AutoProcessor` (Qwen2_5_VLProcessor)
+is not used because it cannot be built without torchvision (its video
+processor imports it) and no CPU torchvision wheel installs beside torch 2.13
+here; `PlanProcessor` below does the processor's job for images and text: it
+expands each `<|image_pad|>` to `grid_thw.prod() // merge**2` copies and sets
+`mm_token_type_ids` (without them Qwen2.5-VL silently falls back to 1D
+positions).
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+
+from coralplan import vocab
+from coralplan.paths import RESOURCES
+from coralplan.planner.parser import plan_to_json
+
+PROMPT_PATH = RESOURCES / "planner" / "prompt.yaml"
+SETTINGS = ("full", "instruction_only", "image_only")
+IMAGE_PAD = "<|image_pad|>"
+SPECIAL_TOKENS = [
+    "<|endoftext|>",
+    "<|im_start|>",
+    "<|im_end|>",
+    "<|vision_start|>",
+    "<|vision_end|>",
+    "<|image_pad|>",
+    "<|video_pad|>",
+]
+# Qwen2-VL's chat template, reduced to what CoralPlan sends (no tools, no
+# video); the 7B folder keeps its own template.
+CHAT_TEMPLATE = (
+    "{% for message in messages %}<|im_start|>{{ message['role'] }}\n"
+    "{% if message['content'] is string %}{{ message['content'] }}{% else %}"
+    "{% for content in message['content'] %}"
+    "{% if content['type'] == 'image' %}<|vision_start|><|image_pad|><|vision_end|>"
+    "{% elif content['type'] == 'text' %}{{ content['text'] }}{% endif %}"
+    "{% endfor %}{% endif %}<|im_end|>\n{% endfor %}"
+    "{% if add_generation_prompt %}<|im_start|>assistant\n{% endif %}"
+)
+# Qwen2's pre-tokenizer expression.
+QWEN_PRETOKENIZE = (
+    r"(?i:'s|'t|'re|'ve|'m|'ll|'d)|[^\r\n\p{L}\p{N}]?\p{L}+|\p{N}| ?[^\s\p{L}\p{N}]+[\r\n]*"
+    r"|\s*[\r\n]+|\s+(?!\S)|\s+"
+)
+
+
+@functools.cache
+def load_prompt(path: str | None = None) -> dict[str, str]:
+    with open(path or PROMPT_PATH, encoding="utf-8") as fh:
+        return yaml.safe_load(fh)
+
+
+def messages_for(setting: str, instruction: str | None, with_image: bool) -> list[dict]:
+    """Chat messages of one record under a setting (full / instruction_only / image_only)."""
+    prompt = load_prompt()
+    if setting == "image_only" or instruction is None:
+        text = prompt["user_without_instruction"]
+    else:
+        text = prompt["user_with_instruction"].format(instruction=instruction)
+    content: list[dict] = [{"type": "image"}] if with_image else []
+    content.append({"type": "text", "text": text})
+    return [
+        {"role": "system", "content": prompt["system"]},
+        {"role": "user", "content": content},
+    ]
+
+
+def setting_uses_image(setting: str) -> bool:
+    if setting not in SETTINGS:
+        raise ValueError(f"unknown planner setting '{setting}' (expected one of {SETTINGS})")
+    return setting != "instruction_only"
+
+
+def all_plan_answers() -> list[str]:
+    """Every well-formed plan in canonical serialisation (the constrained output space)."""
+    slots = [vocab.values(s) for s in vocab.PLAN_SLOTS]
+    return [
+        plan_to_json(dict(zip(vocab.PLAN_SLOTS, combo, strict=True)))
+        for combo in itertools.product(*slots)
+    ]
+
+
+# ---------------------------------------------------------------- tiny base
+
+
+def corpus_texts(records) -> list[str]:
+    """Text the tiny tokenizer is trained on: prompts, instructions and plans."""
+    prompt = load_prompt()
+    texts = [prompt["system"], prompt["user_without_instruction"], *all_plan_answers()]
+    for row in records.itertuples(index=False):
+        texts.append(prompt["user_with_instruction"].format(instruction=row.instruction))
+        texts.append(plan_to_json({s: getattr(row, s) for s in vocab.PLAN_SLOTS}))
+    return texts
+
+
+def build_tokenizer(texts: list[str], vocab_size: int):
+    from tokenizers import Regex, Tokenizer, decoders, models, normalizers, pre_tokenizers, trainers
+    from transformers import Qwen2Tokenizer
+
+    tok = Tokenizer(models.BPE())
+    tok.normalizer = normalizers.NFC()
+    tok.pre_tokenizer = pre_tokenizers.Sequence(
+        [
+            pre_tokenizers.Split(Regex(QWEN_PRETOKENIZE), behavior="isolated"),
+            pre_tokenizers.ByteLevel(add_prefix_space=False, use_regex=False),
+        ]
+    )
+    tok.decoder = decoders.ByteLevel()
+    trainer = trainers.BpeTrainer(
+        vocab_size=vocab_size,
+        special_tokens=SPECIAL_TOKENS,
+        initial_alphabet=pre_tokenizers.ByteLevel.alphabet(),
+        show_progress=False,
+    )
+    tok.train_from_iterator(texts, trainer=trainer)
+    tokenizer = Qwen2Tokenizer(
+        tokenizer_object=tok,
+        eos_token="<|im_end|>",
+        pad_token="<|endoftext|>",
+        unk_token=None,
+        bos_token=None,
+    )
+    tokenizer.chat_template = CHAT_TEMPLATE
+    return tokenizer
+
+
+def tiny_config(tokenizer, sizes: dict[str, Any]):
+    from transformers import Qwen2_5_VLConfig
+
+    hidden, heads = sizes["hidden_size"], sizes["num_heads"]
+    head_dim = hidden // heads
+    # mrope_section (temporal, height, width) must sum to head_dim / 2.
+    half = head_dim // 2
+    mrope = [half - 2 * (half * 3 // 8), half * 3 // 8, half * 3 // 8]
+    ids = {t: tokenizer.convert_tokens_to_ids(t) for t in SPECIAL_TOKENS}
+    text = dict(
+        vocab_size=len(tokenizer),
+        hidden_size=hidden,
+        intermediate_size=sizes["intermediate_size"],
+        num_hidden_layers=sizes["num_layers"],
+        num_attention_heads=heads,
+        num_key_value_heads=sizes["num_kv_heads"],
+        max_position_embeddings=2048,
+        rope_parameters={"rope_type": "default", "rope_theta": 10000.0, "mrope_section": mrope},
+        initializer_range=sizes["initializer_range"],
+        tie_word_embeddings=False,
+        bos_token_id=None,
+        eos_token_id=ids["<|im_end|>"],
+        pad_token_id=ids["<|endoftext|>"],
+    )
+    vision = dict(
+        depth=sizes["vision_depth"],
+        hidden_size=sizes["vision_hidden_size"],
+        intermediate_size=sizes["vision_intermediate_size"],
+        num_heads=sizes["vision_heads"],
+        out_hidden_size=hidden,
+        fullatt_block_indexes=[sizes["vision_depth"] - 1],  # must name an existing layer
+        patch_size=14,
+        spatial_merge_size=2,
+        temporal_patch_size=2,
+        window_size=112,
+        initializer_range=sizes["initializer_range"],
+    )
+    return Qwen2_5_VLConfig(
+        text_config=text,
+        vision_config=vision,
+        image_token_id=ids["<|image_pad|>"],
+        video_token_id=ids["<|video_pad|>"],
+        vision_start_token_id=ids["<|vision_start|>"],
+        vision_end_token_id=ids["<|vision_end|>"],
+        eos_token_id=ids["<|im_end|>"],
+        pad_token_id=ids["<|endoftext|>"],
+        tie_word_embeddings=False,
+    )
+
+
+def build_tiny_base(records, sizes: dict[str, Any], out_dir: str | Path) -> None:
+    """Tokenizer + image processor + random-init Qwen2.5-VL, saved to `out_dir`."""
+    from transformers import Qwen2_5_VLForConditionalGeneration, Qwen2VLImageProcessorPil
+
+    tokenizer = build_tokenizer(corpus_texts(records), sizes["vocab_size"])
+    config = tiny_config(tokenizer, sizes)
+    torch.manual_seed(sizes["seed"])
+    model = Qwen2_5_VLForConditionalGeneration(config)
+    model.eval()
+    pixels = sizes["image_size"] ** 2
+    image_processor = Qwen2VLImageProcessorPil(
+        size={"shortest_edge": pixels, "longest_edge": pixels}, patch_size=14, merge_size=2
+    )
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    model.save_pretrained(out, safe_serialization=True)
+    tokenizer.save_pretrained(out)
+    image_processor.save_pretrained(out)
+
+
+# ----------------------------------------------------------------- loading
+
+
+def load_base(base_dir: str | Path, dtype: torch.dtype = torch.float32, device: str = "cpu"):
+    """(model, PlanProcessor) from a `save_pretrained` folder: the tiny base or the 7B."""
+    from transformers import AutoImageProcessor, AutoTokenizer, Qwen2_5_VLForConditionalGeneration
+
+    base_dir = Path(base_dir)
+    if not (base_dir / "config.json").exists():
+        raise FileNotFoundError(
+            f"planner base folder {base_dir} has no config.json "
+            "(build it with the planner_base rule or point planner.base at "
+            "a local Qwen2.5-VL folder)"
+        )
+    tokenizer = AutoTokenizer.from_pretrained(base_dir)
+    image_processor = AutoImageProcessor.from_pretrained(base_dir)
+    model = Qwen2_5_VLForConditionalGeneration.from_pretrained(base_dir, dtype=dtype)
+    model.to(device)
+    model.eval()
+    return model, PlanProcessor(tokenizer, image_processor)
+
+
+class PlanProcessor:
+    """Images + chat prompts -> model inputs (left-padded), and answer labels."""
+
+    def __init__(self, tokenizer, image_processor):
+        self.tokenizer = tokenizer
+        self.image_processor = image_processor
+        if tokenizer.chat_template is None:
+            tokenizer.chat_template = CHAT_TEMPLATE
+        self.image_token_id = tokenizer.convert_tokens_to_ids(IMAGE_PAD)
+        self.eos_id = tokenizer.convert_tokens_to_ids("<|im_end|>")
+        self.pad_id = tokenizer.pad_token_id if tokenizer.pad_token_id is not None else self.eos_id
+        self.merge = getattr(image_processor, "merge_size", 2)
+
+    def prompt(self, setting: str, instruction: str | None, with_image: bool) -> str:
+        return self.tokenizer.apply_chat_template(
+            messages_for(setting, instruction, with_image),
+            tokenize=False,
+            add_generation_prompt=True,
+        )
+
+    def __call__(
+        self,
+        images: list[np.ndarray | None],
+        prompts: list[str],
+        answers: list[str] | None = None,
+    ) -> dict[str, torch.Tensor]:
+        present = [im for im in images if im is not None]
+        out: dict[str, torch.Tensor] = {}
+        grids = iter(())
+        if present:
+            vis = self.image_processor(images=present, return_tensors="pt")
+            out["pixel_values"] = vis["pixel_values"]
+            out["image_grid_thw"] = vis["image_grid_thw"]
+            grids = iter(vis["image_grid_thw"])
+        seqs, labels = [], []
+        for i, (image, prompt) in enumerate(zip(images, prompts, strict=True)):
+            if image is not None:
+                n = int(next(grids).prod()) // self.merge**2
+                if prompt.count(IMAGE_PAD) != 1:
+                    raise ValueError(f"prompt {i} must hold exactly one {IMAGE_PAD}")
+                prompt = prompt.replace(IMAGE_PAD, IMAGE_PAD * n)
+            elif IMAGE_PAD in prompt:
+                raise ValueError(f"prompt {i} holds {IMAGE_PAD} but no image was given")
+            ids = self.tokenizer(prompt, add_special_tokens=False)["input_ids"]
+            lab = [-100] * len(ids)
+            if answers is not None:
+                ans = self.tokenizer(answers[i], add_special_tokens=False)["input_ids"]
+                ans = ans + [self.eos_id]  # learn to stop
+                ids, lab = ids + ans, lab + ans
+            seqs.append(ids)
+            labels.append(lab)
+        width = max(len(s) for s in seqs)
+        input_ids = torch.full((len(seqs), width), self.pad_id, dtype=torch.long)
+        attention = torch.zeros((len(seqs), width), dtype=torch.long)
+        label_t = torch.full((len(seqs), width), -100, dtype=torch.long)
+        for i, (ids, lab) in enumerate(zip(seqs, labels, strict=True)):
+            input_ids[i, width - len(ids) :] = torch.tensor(ids)
+            attention[i, width - len(ids) :] = 1
+            label_t[i, width - len(lab) :] = torch.tensor(lab)
+        out["input_ids"] = input_ids
+        out["attention_mask"] = attention
+        out["mm_token_type_ids"] = (input_ids == self.image_token_id).to(torch.int32)
+        if answers is not None:
+            out["labels"] = label_t
+        return out
+
+
+# ------------------------------------------------------ constrained decoding
+
+
+class PlanTrie:
+    """Token-level prefix tree of every canonical plan answer followed by <|im_end|>."""
+
+    def __init__(self, tokenizer, eos_id: int):
+        self.root: dict[int, dict] = {}
+        for answer in all_plan_answers():
+            node = self.root
+            for tok in tokenizer(answer, add_special_tokens=False)["input_ids"] + [eos_id]:
+                node = node.setdefault(tok, {})
+        self.eos_id = eos_id
+
+    def allowed(self, generated: list[int]) -> list[int]:
+        node = self.root
+        for tok in generated:
+            if tok not in node:
+                return [self.eos_id]
+            node = node[tok]
+        return list(node) or [self.eos_id]
+
+
+class ConstrainedPlanLogits:
+    """LogitsProcessor: only tokens that continue some well-formed plan are allowed."""
+
+    def __init__(self, trie: PlanTrie, prompt_len: int):
+        self.trie = trie
+        self.prompt_len = prompt_len
+
+    def __call__(self, input_ids: torch.LongTensor, scores: torch.FloatTensor) -> torch.FloatTensor:
+        mask = torch.full_like(scores, float("-inf"))
+        for row in range(input_ids.shape[0]):
+            allowed = self.trie.allowed(input_ids[row, self.prompt_len :].tolist())
+            mask[row, allowed] = 0.0
+        return scores + mask
+
+
+def generate(
+    model,
+    processor: PlanProcessor,
+    images,
+    prompts,
+    *,
+    constrained: bool,
+    max_new_tokens: int,
+    trie: PlanTrie | None = None,
+) -> list[str]:
+    """Greedy batched generation; returns the raw decoded answers."""
+    from transformers import LogitsProcessorList
+
+    inputs = processor(images, prompts)
+    inputs = {k: v.to(model.device) for k, v in inputs.items()}
+    if "pixel_values" in inputs:
+        inputs["pixel_values"] = inputs["pixel_values"].to(model.dtype)
+    prompt_len = inputs["input_ids"].shape[1]
+    procs = LogitsProcessorList()
+    if constrained:
+        trie = trie or PlanTrie(processor.tokenizer, processor.eos_id)
+        procs.append(ConstrainedPlanLogits(trie, prompt_len))
+    with torch.no_grad():
+        out = model.generate(
+            **inputs,
+            max_new_tokens=max_new_tokens,
+            do_sample=False,
+            logits_processor=procs,
+            eos_token_id=processor.eos_id,
+            pad_token_id=processor.pad_id,
+        )
+    return processor.tokenizer.batch_decode(out[:, prompt_len:], skip_special_tokens=True)
+
+
+def pin_threads(n: int) -> None:
+    try:
+        from coralplan.runtime import pin_threads as shared_pin
+    except ImportError:  # the shared helper is not there yet
+        os.environ["OMP_NUM_THREADS"] = str(n)
+        os.environ["MKL_NUM_THREADS"] = str(n)
+        torch.set_num_threads(n)
+        return
+    shared_pin(n)
+
+
+def read_json(path: str | Path) -> Any:
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)

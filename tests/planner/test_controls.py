@@ -1,0 +1,74 @@
+"""Majority and keyword references, and the API for their kinds."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from coralplan.planner import controls
+from coralplan.planner.api import load_planner, majority_path
+from coralplan.planner.model import read_json
+from coralplan.planner.parser import parse_plan
+
+
+def test_majority_plan_per_slot_with_vocabulary_tie_break():
+    recs = pd.DataFrame(
+        {
+            "primitive": ["survey", "survey", "orbit", "patch"],
+            "view": [
+                "wide",
+                "oblique",
+                "oblique",
+                "wide",
+            ],  # tie -> vocabulary order (oblique first)
+            "priority": ["low", "low", "high", None],
+            "task_type": ["area_mapping"] * 4,
+        }
+    )
+    assert controls.majority_plan(recs) == {
+        "primitive": "survey",
+        "view": "oblique",
+        "priority": "low",
+        "task_type": "area_mapping",
+    }
+
+
+@pytest.mark.parametrize(
+    "text, primitive",
+    [
+        ("Inspect this coral colony from multiple sides to assess its overall structure.", "orbit"),
+        ("Take a close look at the surface of this colony to check its condition.", "patch"),
+        ("Map the reef area around the colony along a transect.", "orbit"),  # 'around' first
+        ("Map the reef area along a transect.", "survey"),
+        ("Look at it from above.", "top_view"),
+        ("Do something.", "survey"),  # default
+        (None, "survey"),
+    ],
+)
+def test_keyword_rules(text, primitive):
+    assert controls.keyword_primitive(text) == primitive
+
+
+def test_api_keyword_and_majority(tmp_path):
+    from coralplan.io import write_json
+
+    image = np.zeros((8, 8, 3), np.uint8)
+    kw = load_planner({"name": "kw", "kind": "keyword"}, tmp_path, tmp_path)
+    [text] = kw.predict([image], ["Take a close look at the surface"])
+    plan = parse_plan(text)
+    assert plan.primitive == "patch" and plan.accepted and plan.executable
+    with pytest.raises(FileNotFoundError, match="majority"):
+        load_planner({"name": "m", "kind": "majority"}, tmp_path, tmp_path)
+    plan_dict = {
+        "primitive": "survey",
+        "view": "wide",
+        "priority": "low",
+        "task_type": "area_mapping",
+    }
+    write_json(majority_path(tmp_path), plan_dict)
+    maj = load_planner({"name": "m", "kind": "majority"}, tmp_path, tmp_path)
+    assert [parse_plan(t).slots() for t in maj.predict([image] * 2, ["a", "b"])] == [plan_dict] * 2
+    assert read_json(majority_path(tmp_path)) == plan_dict
+    with pytest.raises(ValueError, match="unknown kind"):
+        load_planner({"name": "x", "kind": "oracle"}, tmp_path, tmp_path)
+    with pytest.raises(ValueError, match="needs 'seed'"):
+        load_planner({"name": "x", "kind": "adapter", "setting": "full"}, tmp_path, tmp_path)
