@@ -4,6 +4,7 @@
 
 import importlib
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -21,8 +22,17 @@ validate_config(config, Path(workflow.basedir) / "workflow")
 
 CONFIG_HASH = config_hash(config)
 THREADS = config["threads_per_job"]
-# Jobs run the interpreter that runs Snakemake, so a non-activated venv works.
-PY = f"{sys.executable} -m"
+
+
+envvars:
+    "PATH",
+
+
+# Jobs call `python -m coralplan...`: put the interpreter that runs Snakemake
+# first on PATH, so a virtual environment works without being activated.
+os.environ["PATH"] = os.pathsep.join(
+    [str(Path(sys.executable).parent), os.environ["PATH"]]
+)
 
 # Stages whose `coralplan.<stage>.targets.final_targets(config)` feed `rule all`.
 STAGES = ["data"]
@@ -31,6 +41,6 @@ STAGES = ["data"]
 def all_targets(wildcards):
     targets = []
     for stage in STAGES:
-        module = importlib.import_module(f"coralplan.{stage}.targets")
-        targets.extend(module.final_targets(config))
+        stage_targets = importlib.import_module(f"coralplan.{stage}.targets")
+        targets.extend(stage_targets.final_targets(config))
     return targets

@@ -6,18 +6,18 @@ rule data_records:
     output:
         records="results/data/records.parquet",
         images=directory("results/data/images"),
-    params:
-        cfg=json.dumps(config["data"], sort_keys=True),
     log:
         "results/logs/data/records.log",
+    conda:
+        "../envs/coralplan.yaml"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=15,
-    conda:
-        "../envs/coralplan.yaml"
+    params:
+        cfg=json.dumps(config["data"], sort_keys=True),
     shell:
-        "MUJOCO_GL=${{MUJOCO_GL:-egl}} {PY} coralplan.data --threads {threads} records"
+        "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.data --threads {threads} records"
         " --config-json {params.cfg:q} --out-dir results/data > {log} 2>&1"
 
 
@@ -28,40 +28,42 @@ rule data_splits:
         splits=expand("results/data/splits/{split}.parquet", split=SPLIT_NAMES),
         excluded="results/data/excluded_wild.csv",
         report=multiext("results/data/split_report", ".md", ".csv", ".tex"),
-    params:
-        cfg=json.dumps(config["data"], sort_keys=True),
     log:
         "results/logs/data/splits.log",
+    conda:
+        "../envs/coralplan.yaml"
     threads: 1
     resources:
         mem_mb=1000,
         runtime=5,
-    conda:
-        "../envs/coralplan.yaml"
+    params:
+        cfg=json.dumps(config["data"], sort_keys=True),
     shell:
-        "{PY} coralplan.data splits --records {input.records}"
+        "python -m coralplan.data splits --records {input.records}"
         " --config-json {params.cfg:q} --out-dir results/data > {log} 2>&1"
 
 
 rule data_dhash:
     input:
         records="results/data/records.parquet",
-        splits=expand("results/data/splits/{split}.parquet", split=["train", "val", "test"]),
+        splits=expand(
+            "results/data/splits/{split}.parquet", split=["train", "val", "test"]
+        ),
     output:
         hashes="results/data/dhash.parquet",
         near="results/data/near_duplicates.csv",
         histogram="results/data/dhash_histogram.csv",
         report=multiext("results/data/dhash_report", ".md", ".csv", ".tex"),
-    params:
-        cfg=json.dumps(config["data"], sort_keys=True),
     log:
         "results/logs/data/dhash.log",
+    conda:
+        "../envs/coralplan.yaml"
     threads: 1
     resources:
         mem_mb=1000,
         runtime=5,
-    conda:
-        "../envs/coralplan.yaml"
+    params:
+        cfg=json.dumps(config["data"], sort_keys=True),
     shell:
-        "{PY} coralplan.data dhash --data-root results/data --splits-dir results/data/splits"
+        "python -m coralplan.data dhash --data-root results/data --splits-dir results/data/splits"
         " --config-json {params.cfg:q} --out-dir results/data > {log} 2>&1"

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# The project's test command (what .ci/run calls): installs, then lint and
+# format checks, the unit tests, a dry run of the full default DAG, a real run
+# of the small CI subset, and the SLURM cluster check of the same subset.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install.sh
+export MUJOCO_GL=${MUJOCO_GL:-egl} PYTHONHASHSEED=0
+bin=.venv/bin
+
+echo "== lint and format"
+"$bin/ruff" check coralplan tests benchmarks
+"$bin/ruff" format --check coralplan tests benchmarks
+"$bin/snakefmt" --check Snakefile workflow
+"$bin/snakemake" --lint
+
+echo "== dry run of the full default DAG"
+"$bin/snakemake" -n --quiet rules
+
+echo "== unit tests"
+"$bin/pytest" -q
+
+echo "== the CI subset, for real"
+bash scripts/run_subset.sh "${CORALPLAN_SUBSET_DIR:-/tmp/coralplan-ci-subset}"
+
+if [ "${CORALPLAN_SKIP_CLUSTER:-0}" != 1 ] && [ -x scripts/slurm/ci_cluster_test.sh ]; then
+  echo "== the CI subset through a real SLURM on loopback"
+  bash scripts/slurm/ci_cluster_test.sh
+fi

@@ -1,0 +1,166 @@
+import numpy as np
+import pandas as pd
+import pytest
+
+from coralplan.scoring import geometry, masks, metrics
+
+MAIN = metrics.Criteria()
+
+
+def test_rle_round_trip_and_missing():
+    rng = np.random.default_rng(0)
+    for shape in ((1, 1), (4, 7), (30, 40)):
+        mask = rng.random(shape) > 0.6
+        assert np.array_equal(masks.rle_decode(masks.rle_encode(mask), shape), mask)
+    assert masks.rle_encode(np.ones((2, 2), bool)) == [0, 4]
+    assert masks.rle_decode(None, (2, 2)) is None
+    with pytest.raises(ValueError, match="covers 3 pixels"):
+        masks.rle_decode([1, 2], (2, 2))
+
+
+def test_iou_empty_and_missing_masks_give_zero():
+    empty = np.zeros((4, 4), bool)
+    full = np.ones((4, 4), bool)
+    assert masks.iou(empty, empty) == 0.0
+    assert masks.iou(full, empty) == 0.0
+    assert masks.iou(None, full) == 0.0
+    assert masks.iou(full, full) == 1.0
+    half = full.copy()
+    half[:, :2] = False
+    assert masks.iou(half, full) == 0.5
+
+
+def test_reference_mask_is_clipped_to_the_image():
+    ref = np.ones((6, 8), bool)  # projected beyond a 4x4 image
+    clipped = masks.clip_to_image(ref, (4, 4))
+    assert clipped.shape == (4, 4) and clipped.all()
+    assert masks.clip_to_image(np.ones((2, 2), bool), (3, 3)).sum() == 4
+
+
+def _frames(n, iou_ok, *, distance=1.0, azimuth=None, survey=None, valid=None, transient=0):
+    shape = (4, 4)
+    full = masks.rle_encode(np.ones(shape, bool))
+    empty = masks.rle_encode(np.zeros(shape, bool))
+    return pd.DataFrame(
+        {
+            "frame": np.arange(n),
+            "valid": valid if valid is not None else [True] * n,
+            "post_transient": [i >= transient for i in range(n)],
+            "distance_m": np.broadcast_to(distance, n).astype(float),
+            "azimuth_deg": azimuth if azimuth is not None else np.zeros(n),
+            "survey_s_m": survey if survey is not None else np.full(n, np.nan),
+            "mask_h": 4,
+            "mask_w": 4,
+            "obs_rle": [full if ok else empty for ok in iou_ok],
+            "ref_rle": [full] * n,
+        }
+    )
+
+
+def _episode(executed, reference="orbit", predicted=None, executable=True):
+    return {
+        "episode_id": "e",
+        "reference_primitive": reference,
+        "predicted_primitive": predicted if predicted is not None else executed,
+        "executed_primitive": executed,
+        "executable": executable,
+    }
+
+
+def test_target_keeping_counts_only_post_transient_valid_frames():
+    ok = [False, False] + [True] * 8 + [False] * 2  # two transient failures, two late failures
+    valid = [True] * 10 + [False, False]  # late failures are corrupted frames
+    frames = _frames(12, ok, valid=valid, transient=2)
+    scored = metrics.evaluated_frames(frames)
+    assert len(scored) == 8
+    assert metrics.target_keeping(metrics.frame_ious(scored)) == 1.0
+    assert metrics.target_keeping([]) == 0.0
+    # K >= 0.8 is inclusive
+    assert metrics.target_keeping([1, 1, 1, 1, 0]) == pytest.approx(0.8)
+
+
+def test_orbit_span_unwraps_across_180():
+    sweep = np.array([170.0, 179.0, -179.0, -170.0, -100.0])
+    assert metrics.orbit_span_deg(sweep) == pytest.approx(90.0)
+    assert metrics.orbit_span_deg(np.linspace(0, 149.9, 50)) < 150
+    az = np.linspace(-75, 75, 60)
+    frames = _frames(60, [True] * 60, azimuth=az)
+    assert metrics.score_episode(frames, _episode("orbit"), MAIN)["coverage_pass"]
+
+
+def test_patch_tolerance_and_fraction_boundaries():
+    d = np.array([0.30, 0.34, 0.26, 0.40, 0.30])
+    assert metrics.patch_hold_fraction(d, 0.30, 0.05) == pytest.approx(0.8)
+    frames = _frames(5, [True] * 5, distance=d)
+    result = metrics.score_episode(frames, _episode("patch", "patch"), MAIN)
+    assert result["coverage_pass"] and result["coverage_measure"] == pytest.approx(0.8)
+    strict = metrics.Criteria(patch_min_fraction=0.95, patch_tolerance_m=0.02)
+    assert not metrics.score_episode(frames, _episode("patch", "patch"), strict)["coverage_pass"]
+
+
+def test_survey_span_is_strictly_greater():
+    exact = _frames(3, [True] * 3, survey=np.array([0.0, 1.0, 3.5]))
+    assert not metrics.score_episode(exact, _episode("survey", "survey"), MAIN)["coverage_pass"]
+    above = _frames(3, [True] * 3, survey=np.array([0.0, 1.0, 3.5001]))
+    assert metrics.score_episode(above, _episode("survey", "survey"), MAIN)["coverage_pass"]
+    # span, not travelled distance: oscillation adds nothing
+    osc = np.tile([0.0, 2.0], 10)
+    assert metrics.survey_span_m(osc) == 2.0
+
+
+def test_outcomes_s_o_j_and_non_executable():
+    frames = _frames(10, [True] * 10, distance=0.3)
+    mismatched = metrics.score_episode(frames, _episode("patch", reference="orbit"), MAIN)
+    assert (mismatched["S"], mismatched["O"], mismatched["J"]) == (0, 1, 0)
+    matched = metrics.score_episode(frames, _episode("patch", reference="patch"), MAIN)
+    assert (matched["S"], matched["O"], matched["J"]) == (1, 1, 1)
+    lost = _frames(10, [True] * 7 + [False] * 3, distance=0.3)
+    kept_fail = metrics.score_episode(lost, _episode("patch", reference="patch"), MAIN)
+    assert kept_fail["coverage_pass"] and not kept_fail["keeping_pass"] and kept_fail["O"] == 0
+    none = metrics.score_episode(
+        frames, _episode(None, reference="patch", predicted="top_view", executable=False), MAIN
+    )
+    assert (none["S"], none["O"], none["J"]) == (0, 0, 0)
+    assert none["executed_primitive"] is None
+
+
+def test_four_way_counts_and_rates():
+    s = [1, 1, 0, 0, 1]
+    o = [1, 0, 1, 0, 1]
+    assert metrics.four_way_counts(s, o) == (2, 1, 1, 1)
+    rates = metrics.rates_from_four_way((20, 14, 5, 9))
+    assert round(100 * rates["O"], 1) == 52.1
+    assert round(100 * rates["O_given_S"], 1) == 58.8
+
+
+def test_wilson_known_answers():
+    lo, hi = metrics.wilson_interval(28, 36)
+    assert (round(100 * lo, 1), round(100 * hi, 1)) == (61.9, 88.3)
+    lo, hi = metrics.wilson_interval(23, 36)
+    assert (round(100 * lo, 1), round(100 * hi, 1)) == (47.6, 77.5)
+
+
+def test_criteria_from_config_and_unknown_setting():
+    cfg = {
+        "iou_threshold": 0.5,
+        "keeping_threshold": 0.8,
+        "orbit_min_span_deg": 150.0,
+        "patch_standoff_m": 0.3,
+        "main_setting": "Main",
+        "settings": {"Main": {"patch_min_fraction": 0.8, "patch_tolerance_m": 0.05, "survey_min_span_m": 3.5}},
+    }
+    assert metrics.Criteria.from_config(cfg) == MAIN
+    with pytest.raises(KeyError, match="Strict"):
+        metrics.Criteria.from_config(cfg, "Strict")
+
+
+def test_geometry_distance_azimuth_and_axis():
+    identity = np.tile([1.0, 0, 0, 0], (3, 1))
+    tgt = np.zeros((3, 3))
+    cam = np.array([[1.0, 0, 0], [0, 2.0, 0], [-1.0, 0, 0.5]])
+    assert np.allclose(geometry.camera_target_distance(cam, tgt), [1, 2, np.hypot(1, 0.5)])
+    assert np.allclose(geometry.target_azimuth_deg(cam, tgt, identity), [0, 90, 180])
+    yaw90 = np.tile([np.cos(np.pi / 4), 0, 0, np.sin(np.pi / 4)], (3, 1))
+    assert np.allclose(geometry.target_azimuth_deg(cam, tgt, yaw90), [-90, 0, 90])
+    assert np.allclose(geometry.survey_axis_position(cam, tgt, identity, [2, 0, 0]), [1, 0, -1])
+    assert np.isnan(geometry.survey_axis_position(cam, tgt, identity, None)).all()

@@ -1,0 +1,44 @@
+import copy
+
+import pytest
+import yaml
+
+from coralplan.paths import REPO_ROOT
+from coralplan.workflow import ConfigError, config_hash, validate_config
+
+
+@pytest.fixture
+def config():
+    with open(REPO_ROOT / "config" / "config.yaml") as fh:
+        return yaml.safe_load(fh)
+
+
+def test_default_config_is_valid_and_gets_defaults(config):
+    del config["data"]["dhash"]
+    validate_config(config)
+    assert config["data"]["dhash"]["near_duplicate_max_distance"] == 5
+
+
+@pytest.mark.parametrize(
+    ("mutate", "key"),
+    [
+        (lambda c: c["data"]["split"].update(seeed=1), "data.split"),
+        (lambda c: c["data"]["split"].update(per_class="many"), "data.split.per_class"),
+        (lambda c: c.update(bogus=1), "config"),
+        (lambda c: c["data"].update(source="ftp"), "data.source"),
+        (lambda c: c["scoring"].update(main_setting="Nope"), "scoring.main_setting"),
+        (lambda c: c["data"]["split"]["fractions"].update(train=0.7), "data.split.fractions"),
+        (lambda c: c["data"].update(source="release"), "data.release.root"),
+    ],
+)
+def test_bad_keys_name_the_key(config, mutate, key):
+    mutate(config)
+    with pytest.raises(ConfigError, match=f"config key '{key}"):
+        validate_config(config)
+
+
+def test_config_hash_is_stable(config):
+    other = copy.deepcopy(config)
+    assert config_hash(config) == config_hash(other)
+    other["data"]["split"]["seed"] = 7
+    assert config_hash(config) != config_hash(other)
