@@ -1,0 +1,39 @@
+"""The Snakefile parses, validates config before any job, and builds the DAG."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from coralplan.paths import REPO_ROOT
+
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "--directory", str(REPO_ROOT)]
+
+
+def run_snakemake(*args, tmp_path: Path | None = None):
+    return subprocess.run([*SNAKEMAKE, *args], capture_output=True, text=True, cwd=REPO_ROOT)
+
+
+def test_bad_config_key_stops_before_any_job(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("data:\n  split:\n    per_clas: 10\n")
+    result = run_snakemake("-n", "--configfile", str(bad))
+    assert result.returncode != 0
+    assert "config key 'data.split'" in result.stderr + result.stdout
+    assert "per_clas" in result.stderr + result.stdout
+
+
+def test_a_single_target_builds_only_what_it_needs():
+    result = run_snakemake("-n", "results/data/split_report.md", "--quiet", "rules")
+    assert result.returncode == 0, result.stderr
+    out = result.stdout + result.stderr
+    assert "data_splits" in out and "data_records" in out
+    assert "data_dhash" not in out
+
+
+@pytest.mark.parametrize("configfile", [None, "config/ci.yaml", "config/paper.yaml"])
+def test_dry_run_of_every_profile(configfile):
+    args = ["-n", "--quiet", "rules"] + (["--configfile", configfile] if configfile else [])
+    result = run_snakemake(*args)
+    assert result.returncode == 0, result.stderr[-2000:]
