@@ -32,6 +32,9 @@
 #   records - results/data/records.parquet row counts (where source/health/complete)
 #   dhash   - results/data/dhash.parquet: pairs_train_test, pairs_val_test,
 #             pairs_total, min_distance, n_near_duplicates
+#   config  - the resolved config value at `key` (the thresholds it ran on)
+#   splits stat share: percent of the split's rows matching `where`;
+#   group_min_max: the per-group count when all groups are equal
 paper: "CoralPlan: Observation Skill Selection and Execution for Underwater Robotic Inspection"
 rounding: half_up
 
@@ -132,6 +135,24 @@ numbers:
 - {id: text.teaser.orbit_sweep_deg, where: {table: "Fig. 1 caption", row: reported orbit episode, column: target-relative sweep}, value: 132, unit: degrees, digits: 0, measure: null, note: "one specific hardware-log episode (K=1, 18 deg short of 150); the reproduction's orbit-sweep figure shows its own episode instead"}
 
 # ---------------------------------------------------------------- Table III
+# Thresholds of each acceptance setting, and the fixed criteria of Sec. V-C
+# (compared with the config the reproduction ran on).
+- {id: t3.Main.rho_p, where: {table: III, row: Main, column: rho_p}, value: 0.80, unit: ratio, digits: 2, measure: {source: config, key: [scoring, settings, Main, patch_min_fraction]}}
+- {id: t3.Main.eps_p, where: {table: III, row: Main, column: eps_p}, value: 0.05, unit: metres, digits: 2, measure: {source: config, key: [scoring, settings, Main, patch_tolerance_m]}}
+- {id: t3.Main.L_s, where: {table: III, row: Main, column: L_s}, value: 3.50, unit: metres, digits: 2, measure: {source: config, key: [scoring, settings, Main, survey_min_span_m]}}
+- {id: t3.Mild.rho_p, where: {table: III, row: Mild, column: rho_p}, value: 0.90, unit: ratio, digits: 2, measure: {source: config, key: [scoring, settings, Mild, patch_min_fraction]}}
+- {id: t3.Mild.eps_p, where: {table: III, row: Mild, column: eps_p}, value: 0.04, unit: metres, digits: 2, measure: {source: config, key: [scoring, settings, Mild, patch_tolerance_m]}}
+- {id: t3.Mild.L_s, where: {table: III, row: Mild, column: L_s}, value: 3.70, unit: metres, digits: 2, measure: {source: config, key: [scoring, settings, Mild, survey_min_span_m]}}
+- {id: t3.Medium.rho_p, where: {table: III, row: Medium, column: rho_p}, value: 0.90, unit: ratio, digits: 2, measure: {source: config, key: [scoring, settings, Medium, patch_min_fraction]}}
+- {id: t3.Medium.eps_p, where: {table: III, row: Medium, column: eps_p}, value: 0.03, unit: metres, digits: 2, measure: {source: config, key: [scoring, settings, Medium, patch_tolerance_m]}}
+- {id: t3.Medium.L_s, where: {table: III, row: Medium, column: L_s}, value: 3.80, unit: metres, digits: 2, measure: {source: config, key: [scoring, settings, Medium, survey_min_span_m]}}
+- {id: t3.Strict.rho_p, where: {table: III, row: Strict, column: rho_p}, value: 0.95, unit: ratio, digits: 2, measure: {source: config, key: [scoring, settings, Strict, patch_min_fraction]}}
+- {id: t3.Strict.eps_p, where: {table: III, row: Strict, column: eps_p}, value: 0.02, unit: metres, digits: 2, measure: {source: config, key: [scoring, settings, Strict, patch_tolerance_m]}}
+- {id: t3.Strict.L_s, where: {table: III, row: Strict, column: L_s}, value: 4.00, unit: metres, digits: 2, measure: {source: config, key: [scoring, settings, Strict, survey_min_span_m]}}
+- {id: text.criteria.orbit_min_span_deg, where: {table: "text Sec. V-C", row: orbit, column: minimum azimuth span}, value: 150, unit: degrees, digits: 0, measure: {source: config, key: [scoring, orbit_min_span_deg]}}
+- {id: text.criteria.patch_standoff_m, where: {table: "text Sec. V-C", row: patch, column: standoff d_p}, value: 0.30, unit: metres, digits: 2, measure: {source: config, key: [scoring, patch_standoff_m]}}
+- {id: text.criteria.keeping_threshold, where: {table: "text Sec. V-C", row: target keeping, column: K threshold}, value: 0.8, unit: ratio, digits: 1, measure: {source: config, key: [scoring, keeping_threshold]}}
+- {id: text.criteria.iou_threshold, where: {table: "text Sec. V-C", row: target keeping, column: IoU threshold}, value: 0.5, unit: ratio, digits: 1, measure: {source: config, key: [scoring, iou_threshold]}}
 - {id: t3.Main.O, where: {table: III, row: Main, column: Overall O}, value: 84.0, unit: percent, digits: 1, k: 121, n: 144, counts_from: table, measure: {source: scores, cohort: factorial, setting: Main, metric: O, stat: rate}}
 - {id: t3.Mild.O, where: {table: III, row: Mild, column: Overall O}, value: 77.8, unit: percent, digits: 1, k: 112, n: 144, counts_from: table, measure: {source: scores, cohort: factorial, setting: Mild, metric: O, stat: rate}}
 - {id: t3.Medium.O, where: {table: III, row: Medium, column: Overall O}, value: 69.4, unit: percent, digits: 1, k: 100, n: 144, counts_from: table, measure: {source: scores, cohort: factorial, setting: Medium, metric: O, stat: rate}}
