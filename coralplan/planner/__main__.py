@@ -1,0 +1,243 @@
+"""Entry points of the planner stage: `python -m coralplan.planner <command> ...`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+log = logging.getLogger("coralplan.planner")
+
+
+def _threads(args) -> None:
+    from coralplan.runtime import pin_threads
+
+    pin_threads(args.threads)
+    import torch
+
+    pin_threads(args.threads)  # now torch is imported, pin it too
+    torch.use_deterministic_algorithms(True, warn_only=True)
+
+
+def cmd_base(args) -> None:
+    _threads(args)
+    from coralplan.planner.data import read_split, training_records
+    from coralplan.planner.model import build_tiny_base
+
+    sizes = json.loads(args.sizes_json)
+    records = training_records(read_split(args.train), read_split(args.physical))
+    out = Path(args.out_dir)
+    tmp = out.with_name(f".{out.name}.tmp")
+    import shutil
+
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    build_tiny_base(records, sizes, tmp)
+    if out.exists():
+        shutil.rmtree(out)
+    tmp.rename(out)
+    log.info("tiny base written to %s (%s)", out, json.dumps(sizes, sort_keys=True))
+
+
+def cmd_majority(args) -> None:
+    from coralplan.io import write_json
+    from coralplan.planner.controls import majority_plan
+    from coralplan.planner.data import read_split
+
+    plan = majority_plan(read_split(args.train))
+    log.info("majority plan of %s: %s", args.train, plan)
+    write_json(args.out, plan)
+
+
+def cmd_train(args) -> None:
+    _threads(args)
+    from coralplan.planner.data import read_split, training_records
+    from coralplan.planner.train import train_adapter
+
+    records = training_records(read_split(args.train), read_split(args.physical))
+    train_cfg = json.loads(args.train_json)
+    lora_cfg = json.loads(args.lora_json)
+    resolved = {
+        "base": args.base_dir,
+        "train": train_cfg,
+        "lora": lora_cfg,
+        "threads": args.threads,
+        "training_records": int(len(records)),
+    }
+    train_adapter(
+        base_dir=args.base_dir,
+        records=records,
+        data_root=args.data_root,
+        setting=args.setting,
+        seed=args.seed,
+        train_cfg=train_cfg,
+        lora_cfg=lora_cfg,
+        out_dir=args.out_dir,
+        resolved=resolved,
+    )
+
+
+def cmd_predict(args) -> None:
+    """All predictions of one adapter: its splits, shuffles (full) and probes."""
+    _threads(args)
+    from coralplan.io import write_parquet
+    from coralplan.planner import api
+    from coralplan.planner.data import counterfactual_pairs, read_split, scorable, shuffled_images
+    from coralplan.planner.model import setting_uses_image
+    from coralplan.planner.predict import parsed_table, run_planner
+
+    infer = json.loads(args.infer_json)
+    spec = {"name": f"{args.setting}-seed{args.seed}", "kind": "adapter"}
+    spec.update(setting=args.setting, seed=args.seed)
+    planner = api.load_planner(
+        spec,
+        args.base_dir,
+        args.adapters_dir,
+        constrained=infer["constrained"],
+        batch_size=infer["batch_size"],
+        max_new_tokens=infer["max_new_tokens"],
+    )
+    use_image = setting_uses_image(args.setting)
+    root = Path(args.out_root)
+    meta = {"planner": {"setting": args.setting, "seed": args.seed, **infer}}
+    for split in args.splits:
+        frame = scorable(read_split(Path(args.splits_dir) / f"{split}.parquet"))
+        texts = run_planner(planner, frame, args.data_root, use_image)
+        out = root / "predictions" / spec["name"] / f"{split}.parquet"
+        write_parquet(out, parsed_table(frame["record_id"], texts), metadata=meta)
+        if args.setting == "full":
+            for s in args.shuffle_seeds:
+                # The split's name salts the draw so test and wild get unrelated shuffles.
+                shuffled = shuffled_images(frame, s, salt=_salt(split))
+                texts = run_planner(planner, shuffled, args.data_root, True)
+                table = parsed_table(shuffled["record_id"], texts)
+                table.insert(1, "image_record", shuffled["image_record"].to_numpy())
+                name = f"{spec['name']}-shuffle{s}"
+                write_parquet(root / "predictions" / name / f"{split}.parquet", table, meta)
+    if args.counterfactual_split:
+        frame = scorable(read_split(Path(args.splits_dir) / f"{args.counterfactual_split}.parquet"))
+        pairs = counterfactual_pairs(frame, args.counterfactual_seed)
+        texts = run_planner(planner, pairs, args.data_root, use_image)
+        table = parsed_table(pairs["record_id"], texts)
+        for col in ("probe", "image_record", "instruction_record"):
+            table[col] = pairs[col].to_numpy()
+        table["image_primitive"] = pairs["image_primitive"].to_numpy()
+        table["instruction_primitive"] = pairs["instruction_primitive"].to_numpy()
+        out = root / "counterfactual" / f"{spec['name']}.parquet"
+        write_parquet(out, table, metadata=meta)
+
+
+def _salt(split: str) -> int:
+    return int.from_bytes(split.encode()[:8], "little")
+
+
+def cmd_predict_rules(args) -> None:
+    from coralplan.io import write_parquet
+    from coralplan.planner import api
+    from coralplan.planner.data import read_split, scorable
+    from coralplan.planner.predict import parsed_table
+
+    planner = api.load_planner({"name": args.kind, "kind": args.kind}, None, args.adapters_dir)
+    for split in args.splits:
+        frame = scorable(read_split(Path(args.splits_dir) / f"{split}.parquet"))
+        texts = planner.predict([None] * len(frame), list(frame["instruction"]))
+        out = Path(args.out_root) / "predictions" / args.kind / f"{split}.parquet"
+        write_parquet(
+            out, parsed_table(frame["record_id"], texts), {"planner": {"kind": args.kind}}
+        )
+
+
+def cmd_score(args) -> None:
+    from coralplan.planner.scores import score_all
+
+    score_all(json.loads(args.config_json), args.splits_dir, args.out_root, args.out)
+
+
+def cmd_table(args) -> None:
+    from coralplan.planner.scores import write_planning_table
+
+    write_planning_table(args.scores, args.stem, json.loads(args.config_json))
+
+
+def cmd_counterfactual(args) -> None:
+    from coralplan.planner.scores import write_counterfactual_table
+
+    write_counterfactual_table(args.inputs, args.stem, json.loads(args.config_json))
+
+
+def main(argv: list[str] | None = None) -> None:
+    logging.basicConfig(
+        level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(name)s %(message)s"
+    )
+    parser = argparse.ArgumentParser(prog="python -m coralplan.planner")
+    parser.add_argument("--threads", type=int, default=1)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("base", help="build the tiny Qwen2.5-VL base")
+    p.add_argument("--train", required=True)
+    p.add_argument("--physical", required=True)
+    p.add_argument("--sizes-json", required=True)
+    p.add_argument("--out-dir", required=True)
+    p.set_defaults(func=cmd_base)
+
+    p = sub.add_parser("majority", help="per-slot majority plan of the training split")
+    p.add_argument("--train", required=True)
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_majority)
+
+    p = sub.add_parser("train", help="LoRA adapter of one setting and seed")
+    for name in ("--base-dir", "--train", "--physical", "--data-root", "--setting"):
+        p.add_argument(name, required=True)
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--train-json", required=True)
+    p.add_argument("--lora-json", required=True)
+    p.add_argument("--out-dir", required=True)
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("predict", help="predictions, shuffles and probes of one adapter")
+    for name in ("--base-dir", "--adapters-dir", "--setting", "--splits-dir", "--data-root"):
+        p.add_argument(name, required=True)
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--splits", nargs="+", required=True)
+    p.add_argument("--shuffle-seeds", type=int, nargs="*", default=[])
+    p.add_argument("--counterfactual-split", default="")
+    p.add_argument("--counterfactual-seed", type=int, default=0)
+    p.add_argument("--infer-json", required=True)
+    p.add_argument("--out-root", required=True)
+    p.set_defaults(func=cmd_predict)
+
+    p = sub.add_parser("predict-rules", help="majority / keyword predictions")
+    p.add_argument("--kind", choices=["majority", "keyword"], required=True)
+    p.add_argument("--adapters-dir", required=True)
+    p.add_argument("--splits-dir", required=True)
+    p.add_argument("--splits", nargs="+", required=True)
+    p.add_argument("--out-root", required=True)
+    p.set_defaults(func=cmd_predict_rules)
+
+    p = sub.add_parser("score", help="one scored Parquet of every model and split")
+    p.add_argument("--config-json", required=True)
+    p.add_argument("--splits-dir", required=True)
+    p.add_argument("--out-root", required=True)
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_score)
+
+    p = sub.add_parser("table", help="Table I from the scored Parquet")
+    p.add_argument("--scores", required=True)
+    p.add_argument("--stem", required=True)
+    p.add_argument("--config-json", required=True)
+    p.set_defaults(func=cmd_table)
+
+    p = sub.add_parser("counterfactual", help="counterfactual probe table")
+    p.add_argument("--inputs", nargs="+", required=True)
+    p.add_argument("--stem", required=True)
+    p.add_argument("--config-json", required=True)
+    p.set_defaults(func=cmd_counterfactual)
+
+    args = parser.parse_args(argv)
+    args.func(args)
+
+
+if __name__ == "__main__":
+    main()

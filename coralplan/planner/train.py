@@ -1,0 +1,148 @@
+"""LoRA adaptation of the base model, one (setting, seed) per call.
+
+LoRA goes on the language-model projections only (regex on `language_model`:
+a plain name list would also hit the vision MLP, which uses the same names);
+the vision encoder and every base weight stay frozen. The loss covers only the
+answer tokens (the plan JSON and the closing <|im_end|>). Determinism: the
+seed fixes the LoRA initialisation and the example order; with the same thread
+count the adapter bytes are identical. The adapter is written into a temporary
+folder that is renamed onto the destination at the very end, so a job killed
+halfway leaves nothing that looks finished.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+
+from coralplan import vocab
+from coralplan.planner import model as M
+from coralplan.planner.data import load_images
+from coralplan.planner.parser import plan_to_json
+
+log = logging.getLogger("coralplan.planner.train")
+
+LORA_TARGET_REGEX = (
+    r".*language_model.*\.(q_proj|k_proj|v_proj|o_proj|gate_proj|up_proj|down_proj)$"
+)
+
+
+def lora_model(base, lora_cfg: dict[str, Any], seed: int):
+    from peft import LoraConfig, get_peft_model
+
+    for param in base.parameters():
+        param.requires_grad_(False)
+    config = LoraConfig(
+        r=lora_cfg["r"],
+        lora_alpha=lora_cfg["alpha"],
+        lora_dropout=lora_cfg["dropout"],
+        target_modules=LORA_TARGET_REGEX,
+        bias="none",
+    )
+    torch.manual_seed(seed)  # LoRA A matrices are drawn here
+    return get_peft_model(base, config)
+
+
+def train_adapter(
+    *,
+    base_dir: str | Path,
+    records: pd.DataFrame,
+    data_root: str | Path,
+    setting: str,
+    seed: int,
+    train_cfg: dict[str, Any],
+    lora_cfg: dict[str, Any],
+    out_dir: str | Path,
+    resolved: dict[str, Any],
+) -> dict[str, Any]:
+    """Train one adapter and write it to `out_dir`; return the training summary."""
+    use_image = M.setting_uses_image(setting)
+    base, processor = M.load_base(base_dir)
+    model = lora_model(base, lora_cfg, seed)
+    trainable = sum(p.numel() for p in model.parameters() if p.requires_grad)
+    names = [n for n, p in model.named_parameters() if p.requires_grad]
+    if any("visual" in n for n in names):
+        raise RuntimeError("LoRA reached the vision encoder; check LORA_TARGET_REGEX")
+    log.info("setting=%s seed=%d records=%d trainable=%d", setting, seed, len(records), trainable)
+
+    images = load_images(records, data_root) if use_image else [None] * len(records)
+    prompts = [processor.prompt(setting, r.instruction, use_image) for r in records.itertuples()]
+    answers = [
+        plan_to_json({s: getattr(r, s) for s in vocab.PLAN_SLOTS}) for r in records.itertuples()
+    ]
+    batch = int(train_cfg["batch_size"])
+    steps_per_epoch = math.ceil(len(records) / batch)
+    total = steps_per_epoch * int(train_cfg["epochs"])
+    if train_cfg.get("max_steps"):
+        total = min(total, int(train_cfg["max_steps"]))
+    params = [p for p in model.parameters() if p.requires_grad]
+    optim = torch.optim.AdamW(params, lr=float(train_cfg["lr"]), weight_decay=0.0)
+    sched = torch.optim.lr_scheduler.LambdaLR(optim, lambda step: 1.0 - step / max(total, 1))
+    rng = np.random.default_rng(seed)
+    model.train()
+    step, start, losses = 0, time.perf_counter(), []
+    log_every = max(1, int(train_cfg["log_every"]))
+    while step < total:
+        order = rng.permutation(len(records))
+        for first in range(0, len(order), batch):
+            if step >= total:
+                break
+            idx = order[first : first + batch]
+            inputs = processor(
+                [images[i] for i in idx], [prompts[i] for i in idx], [answers[i] for i in idx]
+            )
+            loss = model(**inputs).loss
+            optim.zero_grad(set_to_none=True)
+            loss.backward()
+            optim.step()
+            sched.step()
+            step += 1
+            losses.append(loss.item())
+            if step % log_every == 0 or step == total:
+                rate = step * batch / (time.perf_counter() - start)
+                log.info("step %d/%d loss %.4f (%.1f samples/s)", step, total, loss, rate)
+    elapsed = time.perf_counter() - start
+    summary = {
+        "steps": step,
+        "samples": step * batch,
+        "seconds": round(elapsed, 3),
+        "final_loss": losses[-1] if losses else None,
+        "first_loss": losses[0] if losses else None,
+        "trainable_parameters": trainable,
+    }
+    log.info("done: %s", json.dumps(summary))
+    model.eval()
+    save_adapter(model, out_dir, {**resolved, "setting": setting, "seed": seed})
+    return summary
+
+
+def save_adapter(model, out_dir: str | Path, resolved: dict[str, Any]) -> None:
+    """save_pretrained into a temporary sibling folder, then rename it into place."""
+    from coralplan.io import write_json
+
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    try:
+        model.save_pretrained(tmp, safe_serialization=True)
+        (tmp / "README.md").unlink(
+            missing_ok=True
+        )  # peft's model-card stub, not part of the contract
+        write_json(tmp / "resolved_config.json", resolved)
+        if out_dir.exists():
+            shutil.rmtree(out_dir)  # Snakemake pre-creates the folder; a stale one is replaced
+        os.replace(tmp, out_dir)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
