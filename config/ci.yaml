@@ -8,3 +8,13 @@ data:
     physical_views_per_target: 2
   split:
     per_class: 20
+
+planner:
+  # A couple of training steps on a smaller tiny base, one seed, one shuffle.
+  tiny: {vocab_size: 512, hidden_size: 64, num_layers: 1, num_heads: 2, num_kv_heads: 1,
+         intermediate_size: 128, vision_hidden_size: 32, vision_depth: 1, vision_heads: 2,
+         vision_intermediate_size: 64}
+  seeds: [42]
+  train: {max_steps: 2, log_every: 1}
+  shuffle_seeds: [0]
+  inference: {max_new_tokens: 48}

@@ -64,3 +64,35 @@ scoring:
     Mild: {patch_min_fraction: 0.90, patch_tolerance_m: 0.04, survey_min_span_m: 3.70}
     Medium: {patch_min_fraction: 0.90, patch_tolerance_m: 0.03, survey_min_span_m: 3.80}
     Strict: {patch_min_fraction: 0.95, patch_tolerance_m: 0.02, survey_min_span_m: 4.00}
+
+planner:
+  # 'tiny' builds a small random-init Qwen2.5-VL (rule planner_base); the paper
+  # profile points this at a local Qwen2.5-VL-7B-Instruct folder.
+  base: tiny
+  tiny:
+    seed: 0
+    vocab_size: 1024
+    hidden_size: 128
+    num_layers: 2
+    num_heads: 4
+    num_kv_heads: 2
+    intermediate_size: 256
+    vision_hidden_size: 64
+    vision_depth: 2
+    vision_heads: 4
+    vision_intermediate_size: 128
+    image_size: 112
+    initializer_range: 0.1 # 0.02 does not learn under LoRA alone
+  seeds: [42, 43, 44]
+  settings: [full, instruction_only, image_only]
+  lora: {r: 16, alpha: 32, dropout: 0.0}
+  # Tiny profile: lr 3e-3 (1e-4 learns nothing on a random-init base) and 2
+  # epochs (the offline stage must fit in 8 min on 2 cores); paper: 1e-4, 5.
+  train: {lr: 0.003, epochs: 2, batch_size: 8, max_steps: null, log_every: 20}
+  compute: {device: auto, dtype: float32}
+  constrained: true
+  inference: {batch_size: 16, max_new_tokens: 64}
+  eval_splits: [test, wild]
+  shuffle_seeds: [0, 1, 2]
+  counterfactual: {split: test, seed: 7}
+  resources: {train_mem_mb: 3000, train_runtime: 60, predict_mem_mb: 3000, predict_runtime: 60}

@@ -4,3 +4,10 @@
 # use the real records instead of the procedural generator.
 data:
   source: procedural
+
+planner:
+  # A local Qwen2.5-VL-7B-Instruct folder (never downloaded); paper recipe.
+  base: /models/Qwen2.5-VL-7B-Instruct # edit: your local folder
+  compute: {device: cuda, dtype: bfloat16}
+  train: {lr: 0.0001, epochs: 5, batch_size: 8}
+  resources: {train_mem_mb: 64000, train_runtime: 720, predict_mem_mb: 32000, predict_runtime: 240}

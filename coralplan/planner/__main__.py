@@ -98,6 +98,7 @@ def cmd_predict(args) -> None:
         constrained=infer["constrained"],
         batch_size=infer["batch_size"],
         max_new_tokens=infer["max_new_tokens"],
+        compute=infer.get("compute"),
     )
     use_image = setting_uses_image(args.setting)
     root = Path(args.out_root)

@@ -71,10 +71,8 @@ class AdapterPlanner(Planner):
         constrained: bool = True,
         batch_size: int = DEFAULT_BATCH_SIZE,
         max_new_tokens: int = DEFAULT_MAX_NEW_TOKENS,
-        device: str = "cpu",
-        dtype=None,
+        compute: dict | None = None,
     ):
-        import torch
         from peft import PeftModel
 
         from coralplan.planner import model as M
@@ -83,7 +81,8 @@ class AdapterPlanner(Planner):
         adapter_path = Path(adapter_path)
         if not (adapter_path / "adapter_model.safetensors").exists():
             raise FileNotFoundError(f"no adapter at {adapter_path} (adapter_model.safetensors)")
-        base, self.processor = M.load_base(base_dir, dtype=dtype or torch.float32, device=device)
+        device, dtype = M.resolve_compute(compute)
+        base, self.processor = M.load_base(base_dir, dtype=dtype, device=device)
         self.model = PeftModel.from_pretrained(base, adapter_path)
         self.model.eval()
         self.setting = setting
@@ -133,7 +132,7 @@ def _check_batch(images, texts, need_images: bool) -> None:
 def load_planner(spec: dict[str, Any], base_dir, adapters_dir, **options) -> Planner:
     """Planner for one `sim.planners` entry ({name, kind, setting, seed}).
 
-    `options` (constrained, batch_size, max_new_tokens, device, dtype) go to the
+    `options` (constrained, batch_size, max_new_tokens, compute = {device, dtype}) go to the
     adapter planner; defaults are the planner stage's defaults.
     """
     kind = spec.get("kind")

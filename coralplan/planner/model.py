@@ -348,10 +348,7 @@ def generate(
     """Greedy batched generation; returns the raw decoded answers."""
     from transformers import LogitsProcessorList
 
-    inputs = processor(images, prompts)
-    inputs = {k: v.to(model.device) for k, v in inputs.items()}
-    if "pixel_values" in inputs:
-        inputs["pixel_values"] = inputs["pixel_values"].to(model.dtype)
+    inputs = to_device(processor(images, prompts), model)
     prompt_len = inputs["input_ids"].shape[1]
     procs = LogitsProcessorList()
     if constrained:
@@ -367,6 +364,25 @@ def generate(
             pad_token_id=processor.pad_id,
         )
     return processor.tokenizer.batch_decode(out[:, prompt_len:], skip_special_tokens=True)
+
+
+def resolve_compute(compute: dict[str, Any] | None) -> tuple[str, torch.dtype]:
+    """(device, dtype) from the `planner.compute` config section."""
+    compute = compute or {}
+    device = compute.get("device", "auto")
+    if device == "auto":
+        device = "cuda" if torch.cuda.is_available() else "cpu"
+    if device == "cuda" and not torch.cuda.is_available():
+        raise RuntimeError("planner.compute.device is 'cuda' but no CUDA device is available")
+    dtype = {"float32": torch.float32, "bfloat16": torch.bfloat16}[compute.get("dtype", "float32")]
+    return device, dtype
+
+
+def to_device(inputs: dict[str, torch.Tensor], model) -> dict[str, torch.Tensor]:
+    out = {k: v.to(model.device) for k, v in inputs.items()}
+    if "pixel_values" in out:
+        out["pixel_values"] = out["pixel_values"].to(model.dtype)
+    return out
 
 
 def pin_threads(n: int) -> None:

@@ -68,7 +68,8 @@ def train_adapter(
 ) -> dict[str, Any]:
     """Train one adapter and write it to `out_dir`; return the training summary."""
     use_image = M.setting_uses_image(setting)
-    base, processor = M.load_base(base_dir)
+    device, dtype = M.resolve_compute(train_cfg.get("compute"))
+    base, processor = M.load_base(base_dir, dtype=dtype, device=device)
     model = lora_model(base, lora_cfg, seed)
     trainable = sum(p.numel() for p in model.parameters() if p.requires_grad)
     names = [n for n, p in model.named_parameters() if p.requires_grad]
@@ -99,8 +100,11 @@ def train_adapter(
             if step >= total:
                 break
             idx = order[first : first + batch]
-            inputs = processor(
-                [images[i] for i in idx], [prompts[i] for i in idx], [answers[i] for i in idx]
+            inputs = M.to_device(
+                processor(
+                    [images[i] for i in idx], [prompts[i] for i in idx], [answers[i] for i in idx]
+                ),
+                model,
             )
             loss = model(**inputs).loss
             optim.zero_grad(set_to_none=True)

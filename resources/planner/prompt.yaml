@@ -4,8 +4,6 @@
 # identical recipe without the instruction); the instruction-only control
 # simply has no image in the message. The answer is the plan as one JSON
 # object with the four slots, serialised by coralplan.planner.parser.plan_to_json.
-system: >-
-  You are CoralPlan, the observation planner of an underwater inspection robot.
-  Answer with one JSON object with the keys primitive, view, priority and task_type.
-user_with_instruction: "Operator instruction: {instruction}\nReturn the observation plan as JSON."
-user_without_instruction: "Return the observation plan as JSON."
+system: "You are CoralPlan, an underwater inspection planner. Reply with a JSON plan: primitive, view, priority, task_type."
+user_with_instruction: "Instruction: {instruction}"
+user_without_instruction: "Plan the observation."

@@ -11,7 +11,12 @@ P_SPLIT_FILES = sorted(
     {f"{PT.SPLITS_DIR}/{s}.parquet" for s in [*P_SPLITS, P_CF_SPLIT]}
 )
 P_INFER = json.dumps(
-    {"constrained": P_CFG["constrained"], **P_CFG["inference"]}, sort_keys=True
+    {
+        "constrained": P_CFG["constrained"],
+        "compute": P_CFG["compute"],
+        **P_CFG["inference"],
+    },
+    sort_keys=True,
 )
 P_TABLE_CFG = json.dumps({"data": config["data"], "planner": P_CFG}, sort_keys=True)
 
@@ -87,7 +92,9 @@ rule planner_train:
         mem_mb=P_CFG["resources"]["train_mem_mb"],
         runtime=P_CFG["resources"]["train_runtime"],
     params:
-        train=json.dumps(P_CFG["train"], sort_keys=True),
+        train=json.dumps(
+            {**P_CFG["train"], "compute": P_CFG["compute"]}, sort_keys=True
+        ),
         lora=json.dumps(P_CFG["lora"], sort_keys=True),
         data_root=PT.data_root(config),
         out_dir=f"{PT.ADAPTERS_DIR}/{{setting}}/seed{{seed}}",

@@ -61,6 +61,14 @@ properties:
       batch_size: {type: integer, minimum: 1, default: 8, description: records per step}
       max_steps: {type: [integer, "null"], minimum: 1, default: null, description: cap on optimiser steps (CI); null = epochs decide}
       log_every: {type: integer, minimum: 1, default: 20, description: steps between progress lines in the log}
+  compute:
+    description: where and in which precision the model runs (training and inference)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      device: {enum: [auto, cpu, cuda], default: auto, description: auto = cuda when available, else cpu}
+      dtype: {enum: [float32, bfloat16], default: float32, description: weights and activations (bfloat16 for the 7B on a GPU)}
   constrained:
     description: constrained-JSON decoding (only well-formed plans can be generated); false exercises the parser fallbacks
     type: boolean
