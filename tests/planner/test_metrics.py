@@ -1,0 +1,127 @@
+"""Table I metrics against hand-computed cases, and the seed aggregation order."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from coralplan.planner.metrics import plan_metrics, seed_aggregate, slot_macro_f1
+from coralplan.planner.scores import aggregate, planning_table
+
+REF = pd.DataFrame(
+    {
+        "record_id": ["a", "b", "c", "d"],
+        "primitive": ["orbit", "orbit", "survey", "patch"],
+        "view": ["oblique", "oblique", "wide", "close_up"],
+        "priority": ["high", "low", "low", "high"],
+        "task_type": ["reconstruction"] * 2 + ["area_mapping", "condition_assessment"],
+    }
+)
+
+
+def pred(rows, accepted=(True, True, True, True)):
+    frame = pd.DataFrame(rows, columns=["record_id", "primitive", "view", "priority", "task_type"])
+    frame["accepted"] = list(accepted)
+    frame["executable"] = frame["accepted"]
+    return frame
+
+
+def test_hand_computed_case():
+    p = pred(
+        [
+            # d first: predictions are aligned on record_id, not on row order
+            ("d", "patch", "close_up", "high", "condition_assessment"),  # exact
+            ("a", "orbit", "oblique", "high", "reconstruction"),  # exact
+            ("b", "survey", "oblique", "low", "reconstruction"),  # wrong primitive
+            ("c", "survey", "wide", "low", "area_mapping"),  # exact, but parse NOT accepted
+        ],
+        accepted=(True, True, True, False),
+    )
+    m = plan_metrics(REF, p)
+    assert m["n"] == 4
+    assert m["prim"] == pytest.approx(2 / 4)  # a, d (c is not accepted -> wrong)
+    assert m["exact"] == pytest.approx(2 / 4)
+    # primitive: truth o o s p / pred o s - p ; labels {orbit, patch, survey}
+    # orbit P=1 R=1/2 F=2/3; patch F=1; survey P=0 R=0 F=0 -> (2/3+1+0)/3
+    assert m["f1_primitive"] == pytest.approx((2 / 3 + 1 + 0) / 3)
+    # view: truth ob ob w cu / pred ob ob - cu -> oblique 1, wide 0, close_up 1
+    assert m["f1_view"] == pytest.approx(2 / 3)
+    # priority: truth h l l h / pred h l - h -> high 1; low P=1 R=1/2 F=2/3
+    assert m["f1_priority"] == pytest.approx((1 + 2 / 3) / 2)
+    # task: truth r r am ca / pred r r - ca -> r 1, am 0, ca 1
+    assert m["f1_task_type"] == pytest.approx(2 / 3)
+    expected = np.mean([(2 / 3 + 1) / 3, 2 / 3, (1 + 2 / 3) / 2, 2 / 3])
+    assert m["plan_f1"] == pytest.approx(expected)
+
+
+def test_predicted_only_class_counts_in_macro_average():
+    # 'top_view' never in the truth: it is in the label set with F1 0.
+    assert slot_macro_f1(["orbit", "orbit"], ["orbit", "top_view"]) == pytest.approx(
+        (2 / 3 + 0) / 2
+    )
+
+
+def test_missing_prediction_is_an_error():
+    with pytest.raises(KeyError, match="no prediction"):
+        plan_metrics(REF, pred([("a", "orbit", "oblique", "high", "reconstruction")], (True,)))
+
+
+def test_seed_aggregation_averages_shuffles_within_seed_first():
+    scores = pd.DataFrame(
+        {
+            "seed": [42, 42, 42, 43, 44],
+            "prim": [0.1, 0.2, 0.6, 0.5, 0.7],
+        }
+    )
+    mean, sd, n = seed_aggregate(scores, "prim")
+    seed_means = [0.3, 0.5, 0.7]
+    assert n == 3
+    assert mean == pytest.approx(0.5)
+    assert sd == pytest.approx(np.std(seed_means, ddof=1))
+    # pooling the five rows would give another mean: the order matters
+    assert mean != pytest.approx(scores["prim"].mean())
+    assert math.isnan(seed_aggregate(scores[scores.seed == 43], "prim")[1])
+
+
+def test_rounding_happens_after_aggregation():
+    # 0.6665 and 0.6675 round to 66.7 and 66.8 (one decimal); the mean of the
+    # unrounded values (66.70) differs from the mean of rounded ones (66.75 -> 66.8).
+    scores = pd.DataFrame(
+        {
+            "family": ["full", "full"],
+            "split": ["test", "test"],
+            "seed": [42, 43],
+            "n": [10, 10],
+            "prim": [0.66649, 0.66751],
+            "exact": [0.5, 0.5],
+            "plan_f1": [0.4, 0.4],
+        }
+    )
+    agg = aggregate(scores)
+    assert agg.loc[0, "prim_mean"] == pytest.approx(66.7)
+    table = planning_table(agg, {"test": 10}, [42, 43])
+    row = [r for r in table.rows if hasattr(r, "cells")][0]
+    assert row.cells[:3] == ["CoralPlan", "Synth", "66.7 ± 0.1"]
+
+
+def test_table_layout_unreported_cells():
+    rows = []
+    for family in ("majority", "keyword", "image_only"):
+        rows.append(
+            {
+                "family": family,
+                "split": "test",
+                "seed": 42 if family == "image_only" else None,
+                "n": 4,
+                "prim": 0.5,
+                "exact": 0.25,
+                "plan_f1": 0.3,
+            }
+        )
+    agg = aggregate(pd.DataFrame(rows))
+    table = planning_table(agg, {"test": 4}, [42])
+    cells = {r.cells[0]: r.cells for r in table.rows if hasattr(r, "cells")}
+    assert cells["Majority class"][2:] == ["50.0", "--", "30.0"]
+    assert cells["Keyword-rule"][2:] == ["50.0", "--", "--"]
+    assert cells["Image-only ref."][2:] == ["50.0", "--", "30.0"]  # one seed: no SD

@@ -1,0 +1,165 @@
+"""Tiny base and LoRA adapters: save/reload, determinism, answer-only loss, API."""
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from coralplan.planner import model as M
+from coralplan.planner.api import load_planner
+from coralplan.planner.data import read_split, training_records
+from coralplan.planner.parser import parse_plan
+from coralplan.planner.train import train_adapter
+
+from .fixtures import make_splits
+
+SIZES = dict(
+    seed=0,
+    vocab_size=512,
+    hidden_size=64,
+    num_layers=1,
+    num_heads=2,
+    num_kv_heads=1,
+    intermediate_size=128,
+    vision_hidden_size=32,
+    vision_depth=1,
+    vision_heads=2,
+    vision_intermediate_size=64,
+    image_size=56,
+    initializer_range=0.1,
+)
+TRAIN = {"lr": 3e-3, "epochs": 1, "batch_size": 4, "max_steps": 3, "log_every": 1}
+LORA = {"r": 16, "alpha": 32, "dropout": 0.0}
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    torch.set_num_threads(1)
+    root = tmp_path_factory.mktemp("planner")
+    make_splits(root, {"train": 16, "test": 6, "physical": 4}, size=56)
+    records = training_records(
+        read_split(root / "splits/train.parquet"), read_split(root / "splits/physical.parquet")
+    )
+    M.build_tiny_base(records, SIZES, root / "base")
+    return root, records
+
+
+def sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def train(world, out, seed=42, setting="full"):
+    root, records = world
+    train_adapter(
+        base_dir=root / "base",
+        records=records,
+        data_root=root,
+        setting=setting,
+        seed=seed,
+        train_cfg=TRAIN,
+        lora_cfg=LORA,
+        out_dir=out,
+        resolved={"test": True},
+    )
+    return out
+
+
+def test_tiny_base_reloads_with_identical_logits_and_rebuilds_identically(world, tmp_path):
+    root, records = world
+    model, proc = M.load_base(root / "base")
+    image = np.random.default_rng(0).integers(0, 255, (56, 56, 3), dtype=np.uint8)
+    inputs = proc([image, None], [proc.prompt("full", "look", True), proc.prompt("x", "y", False)])
+    with torch.no_grad():
+        a = model(**inputs).logits
+    again, proc2 = M.load_base(root / "base")
+    with torch.no_grad():
+        b = again(
+            **proc2(
+                [image, None], [proc.prompt("full", "look", True), proc.prompt("x", "y", False)]
+            )
+        ).logits
+    assert torch.equal(a, b)
+    # The build is deterministic: same records and seed -> same weights and tokenizer.
+    M.build_tiny_base(records, SIZES, tmp_path / "base")
+    for name in ("model.safetensors", "tokenizer.json"):
+        assert sha(tmp_path / "base" / name) == sha(root / "base" / name)
+    cfg = json.loads((root / "base/config.json").read_text())
+    assert cfg["architectures"] == ["Qwen2_5_VLForConditionalGeneration"]
+
+
+def test_processor_expands_image_tokens_and_masks_the_prompt(world):
+    root, _ = world
+    _, proc = M.load_base(root / "base")
+    image = np.zeros((56, 56, 3), np.uint8)
+    prompts = [proc.prompt("full", "look closely", True)]
+    inputs = proc([image], prompts, answers=['{"primitive": "orbit"}'])
+    n_img = int(inputs["image_grid_thw"][0].prod()) // 4
+    assert int(inputs["mm_token_type_ids"].sum()) == n_img
+    assert int((inputs["input_ids"] == proc.image_token_id).sum()) == n_img
+    labelled = inputs["labels"][0][inputs["labels"][0] != -100].tolist()
+    answer = proc.tokenizer('{"primitive": "orbit"}', add_special_tokens=False)["input_ids"]
+    assert labelled == answer + [proc.eos_id]  # loss only on the answer and its end token
+
+
+def test_training_is_deterministic_and_adapter_reloads_identically(world, tmp_path):
+    root, _ = world
+    a = train(world, tmp_path / "a")
+    b = train(world, tmp_path / "b")
+    assert sha(a / "adapter_model.safetensors") == sha(b / "adapter_model.safetensors")
+    assert sorted(p.name for p in a.iterdir()) == [
+        "adapter_config.json",
+        "adapter_model.safetensors",
+        "resolved_config.json",
+    ]
+    c = train(world, tmp_path / "c", seed=43)
+    assert sha(c / "adapter_model.safetensors") != sha(a / "adapter_model.safetensors")
+    cfg = json.loads((a / "adapter_config.json").read_text())
+    assert "language_model" in cfg["target_modules"]
+
+    adapters = tmp_path / "adapters"
+    (adapters / "full").mkdir(parents=True)
+    (a).rename(adapters / "full" / "seed42")
+    spec = {"name": "p", "kind": "adapter", "setting": "full", "seed": 42}
+    images = [
+        np.random.default_rng(i).integers(0, 255, (56, 56, 3), dtype=np.uint8) for i in range(3)
+    ]
+    texts = ["Inspect the colony from multiple sides.", "Map the reef area.", "Look from above."]
+    p1 = load_planner(spec, root / "base", adapters, batch_size=3)
+    p2 = load_planner(spec, root / "base", adapters, batch_size=1)
+    out1 = p1.predict(images, texts)
+    assert out1 == p2.predict(images, texts)  # reload + batched == one at a time
+    assert p1.predict(images[:1], texts[:1]) == out1[:1]
+    for text in out1:  # constrained decoding: always a complete plan
+        plan = parse_plan(text)
+        assert plan.accepted and plan.n_fields == 4
+    free = load_planner(spec, root / "base", adapters, constrained=False, max_new_tokens=24)
+    assert all(isinstance(t, str) for t in free.predict(images, texts))
+    with pytest.raises(ValueError, match="images"):
+        p1.predict(images[:2], texts)
+
+
+def test_lora_is_on_the_language_model_only(world):
+    from coralplan.planner.train import lora_model
+
+    root, _ = world
+    base, _ = M.load_base(root / "base")
+    model = lora_model(base, LORA, seed=1)
+    trainable = [n for n, p in model.named_parameters() if p.requires_grad]
+    assert trainable and all("language_model" in n and "lora_" in n for n in trainable)
+    kinds = {n.split(".lora_")[0].rsplit(".", 1)[-1] for n in trainable}
+    assert kinds == {"q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj"}
+
+
+def test_constrained_trie_covers_every_plan(world):
+    root, _ = world
+    _, proc = M.load_base(root / "base")
+    trie = M.PlanTrie(proc.tokenizer, proc.eos_id)
+    answers = M.all_plan_answers()
+    assert len(answers) == 4 * 5 * 3 * 4
+    ids = proc.tokenizer(answers[7], add_special_tokens=False)["input_ids"]
+    for k in range(len(ids)):
+        assert ids[k] in trie.allowed(ids[:k])
+    assert trie.allowed(ids) == [proc.eos_id]
