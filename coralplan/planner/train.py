@@ -115,7 +115,7 @@ def train_adapter(
             losses.append(loss.item())
             if step % log_every == 0 or step == total:
                 rate = step * batch / (time.perf_counter() - start)
-                log.info("step %d/%d loss %.4f (%.1f samples/s)", step, total, loss, rate)
+                log.info("step %d/%d loss %.4f (%.1f samples/s)", step, total, losses[-1], rate)
     elapsed = time.perf_counter() - start
     summary = {
         "steps": step,
