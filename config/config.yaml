@@ -96,3 +96,14 @@ planner:
   shuffle_seeds: [0, 1, 2]
   counterfactual: {split: test, seed: 7}
   resources: {train_mem_mb: 3000, train_runtime: 60, predict_mem_mb: 3000, predict_runtime: 60}
+
+report:
+  # Stages whose outputs the comparison and figures read (once landed).
+  stages: [data, planner, sim, hardware]
+  figures: [orbit_sweep, kc_panel, sensitivity, completion_by_condition, confusion_seed42]
+  dpi: 200
+  sim_planner: null # null: the default sim planner (first of sim.planners)
+  paired_scores: results/hardware/paired_scores.parquet
+  pair_key: pair_id
+  orbit_sweep: {episode_id: null}
+  confusion: {model: full-seed42, splits: [test, wild]}

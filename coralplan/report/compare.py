@@ -63,7 +63,7 @@ class Inputs:
 
     def pairs(self) -> pd.DataFrame:
         """Paired simulation and hardware scores joined pair by pair (suffixes _sim, _hw)."""
-        key = self.config.get("report", {}).get("pair_key", "episode_id")
+        key = self.config.get("report", {}).get("pair_key", "pair_id")
         sim, hw = self.cohort("paired_sim"), self.cohort("paired_hardware")
         for name, frame in (("paired_sim", sim), ("paired_hardware", hw)):
             if key not in frame:
@@ -82,17 +82,40 @@ class Inputs:
         return planner_summary(self.planner)
 
 
+def split_paired(paired: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """The hardware stage's per-pair scores (`sim_*` / `hw_*` columns) as two cohorts.
+
+    Columns without a side prefix (pair_id, target, reference_primitive, ...)
+    belong to both sides.
+    """
+    out = {}
+    for cohort, prefix in (("paired_sim", "sim_"), ("paired_hardware", "hw_")):
+        other = "hw_" if prefix == "sim_" else "sim_"
+        shared = [c for c in paired.columns if not c.startswith((prefix, other))]
+        own = {c: c.removeprefix(prefix) for c in paired.columns if c.startswith(prefix)}
+        out[cohort] = pd.concat(
+            [paired[shared], paired[list(own)].rename(columns=own)], axis=1
+        ).reset_index(drop=True)
+    return out
+
+
 def load_inputs(
     config: Mapping[str, Any],
     scores: Mapping[tuple[str, str], str | Path] | None = None,
+    paired: str | Path | None = None,
     planner: str | Path | None = None,
     splits_dir: str | Path | None = None,
     records: str | Path | None = None,
     dhash: str | Path | None = None,
 ) -> Inputs:
+    """Read whichever stage outputs are given (scores keyed by (cohort, setting))."""
     inputs = Inputs(config=config)
     for key, path in (scores or {}).items():
         inputs.scores[key] = read_parquet(path)
+    if paired:
+        main = config["scoring"]["main_setting"]
+        for cohort, frame in split_paired(read_parquet(paired)).items():
+            inputs.scores[(cohort, main)] = frame
     if planner:
         inputs.planner = read_parquet(planner)
     if splits_dir:
@@ -111,37 +134,30 @@ def load_inputs(
 def planner_summary(frame: pd.DataFrame) -> pd.DataFrame:
     """Mean and sample sd per (setting, split, metric) on the 0-100 scale.
 
-    Accepts the planner's scores either aggregated (`setting, split, metric,
-    mean[, sd]`) or one row per evaluation (`setting, split, seed`, one column
-    per metric, optional `shuffle`). Per evaluation, shuffles are averaged
-    within a seed first, then mean and sample sd are taken across seeds
-    (paper, Sec. IV-B). Accuracies stored as fractions are put on the 0-100
-    scale (a value above 1 means the file already is).
+    `frame` is results/planner/scores.parquet (one row per scored model and
+    split); the aggregation is the planner stage's own
+    (`coralplan.planner.scores.aggregate`: shuffles averaged within a seed,
+    then mean and sample sd across seeds), so Table I and this comparison
+    cannot disagree. `setting` is the Table I family (`full` = CoralPlan).
     """
-    if {"setting", "split", "metric", "mean"} <= set(frame.columns):
-        out = frame[["setting", "split", "metric", "mean"]].copy()
-        out["sd"] = frame["sd"] if "sd" in frame else np.nan
-        out["n_runs"] = frame["n_runs"] if "n_runs" in frame else np.nan
-    elif {"setting", "split", "seed"} <= set(frame.columns):
-        metrics = [m for m in PLANNER_METRICS if m in frame]
-        if not metrics:
-            raise Unavailable(f"planner scores have none of the metric columns {PLANNER_METRICS}")
-        keys = ["setting", "split", "seed"]
-        per_seed = frame.groupby(keys, dropna=False)[metrics].mean().reset_index()
-        long = per_seed.melt(id_vars=keys, value_vars=metrics, var_name="metric")
-        grouped = long.groupby(["setting", "split", "metric"])["value"]
-        out = pd.DataFrame(
-            {"mean": grouped.mean(), "sd": grouped.std(ddof=1), "n_runs": grouped.size()}
-        ).reset_index()
-    else:
-        raise Unavailable(
-            "planner scores need columns (setting, split, metric, mean) or "
-            f"(setting, split, seed, {', '.join(PLANNER_METRICS)}); got {list(frame.columns)}"
-        )
-    values = out[["mean", "sd"]].to_numpy(dtype=float)
-    if np.nanmax(np.abs(out["mean"].to_numpy(dtype=float)), initial=0.0) <= 1.0:
-        out[["mean", "sd"]] = values * 100.0
-    return out
+    from coralplan.planner.scores import aggregate
+
+    missing = {"family", "split", "seed", *PLANNER_METRICS} - set(frame.columns)
+    if missing:
+        raise Unavailable(f"planner scores lack columns {sorted(missing)}")
+    rows = []
+    for rec in aggregate(frame).to_dict("records"):
+        for metric in PLANNER_METRICS:
+            rows.append(
+                {
+                    "setting": rec["family"],
+                    "split": rec["split"],
+                    "metric": metric,
+                    "mean": rec[f"{metric}_mean"],
+                    "sd": rec[f"{metric}_sd"],
+                }
+            )
+    return pd.DataFrame(rows, columns=["setting", "split", "metric", "mean", "sd"])
 
 
 def _planner_value(inputs: Inputs, setting: str, split: str, metric: str) -> tuple[float, float]:
@@ -491,7 +507,7 @@ def _claim_instructions(inputs: Inputs) -> tuple[str, str]:
 def _claim_matched_shuffled(inputs: Inputs) -> tuple[str, str]:
     parts, ok = [], True
     for metric in PLANNER_METRICS:
-        a, _ = _planner_value(inputs, "coralplan", "test", metric)
+        a, _ = _planner_value(inputs, "full", "test", metric)
         b, _ = _planner_value(inputs, "shuffled", "test", metric)
         parts.append(f"{metric} {a:.1f} vs {b:.1f}")
         ok = ok and a > b
@@ -501,10 +517,10 @@ def _claim_matched_shuffled(inputs: Inputs) -> tuple[str, str]:
 def _claim_best_synth(inputs: Inputs) -> tuple[str, str]:
     s = inputs.planner_summary()
     prim = s[(s["split"] == "test") & (s["metric"] == "prim")].set_index("setting")["mean"]
-    if "coralplan" not in prim:
-        raise Unavailable("planner scores have no coralplan/test/prim")
+    if "full" not in prim:
+        raise Unavailable("planner scores have no full/test/prim")
     best = prim.idxmax()
-    ok = prim["coralplan"] >= prim.max()
+    ok = prim["full"] >= prim.max()
     return (SUPPORTED if ok else NOT_SUPPORTED), f"highest synth Prim: {best} {prim.max():.1f}"
 
 
@@ -513,7 +529,7 @@ def _claim_wild(inputs: Inputs) -> tuple[str, str]:
     prim = s[(s["split"] == "wild") & (s["metric"] == "prim")].set_index("setting")["mean"]
     if "majority" not in prim:
         raise Unavailable("planner scores have no majority/wild/prim")
-    f1_cp, _ = _planner_value(inputs, "coralplan", "wild", "plan_f1")
+    f1_cp, _ = _planner_value(inputs, "full", "wild", "plan_f1")
     f1_maj, _ = _planner_value(inputs, "majority", "wild", "plan_f1")
     ok = prim["majority"] >= prim.max() and f1_cp > f1_maj
     text = (
@@ -744,5 +760,7 @@ __all__ = [
     "load_inputs",
     "measure",
     "planner_summary",
+    "split_paired",
+    "split_paired",
     "write_comparison",
 ]

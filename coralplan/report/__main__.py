@@ -1,0 +1,185 @@
+"""Entry points of the report stage: `python -m coralplan.report <command> ...`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from coralplan.io import read_parquet, read_parquet_metadata
+from coralplan.report import compare, figures
+from coralplan.report.provenance import provenance
+from coralplan.runtime import pin_threads
+
+log = logging.getLogger("coralplan.report")
+
+
+def _key_path(item: str) -> tuple[str, str]:
+    key, sep, path = item.partition("=")
+    if not sep:
+        raise SystemExit(f"expected KEY=PATH, got '{item}'")
+    return key, path
+
+
+def cmd_compare(args: argparse.Namespace) -> None:
+    config = json.loads(args.config_json)
+    scores = {}
+    for item in args.scores:
+        key, path = _key_path(item)
+        cohort, _, setting = key.partition(":")
+        scores[(cohort, setting)] = path
+    inputs = compare.load_inputs(
+        config,
+        scores=scores,
+        paired=args.paired,
+        planner=args.planner,
+        splits_dir=args.splits_dir,
+        records=args.records,
+        dhash=args.dhash,
+    )
+    prov = provenance(config)
+    if args.paired:
+        prov["hardware_platform"] = _hardware_label(args.paired)
+    numbers, claims = compare.write_comparison(
+        inputs, args.out_md, args.out_csv, prov, published_path=args.published
+    )
+    log.info("numbers: %s", numbers["status"].value_counts().to_dict())
+    log.info("claims: %s", claims["status"].value_counts().to_dict())
+
+
+def _hardware_label(paired_path: str) -> str:
+    """The hardware stage's own data-source label, from its output's metadata."""
+    meta = read_parquet_metadata(paired_path).get("paired") or {}
+    if meta.get("hardware_label"):
+        return meta["hardware_label"]
+    frame = read_parquet(paired_path)
+    if "hw_platform" not in frame:
+        raise SystemExit(f"{paired_path}: no hardware_label metadata and no hw_platform column")
+    return figures.hardware_label(frame["hw_platform"].tolist())
+
+
+def cmd_orbit(args: argparse.Namespace) -> None:
+    config = json.loads(args.config_json)
+    min_span = config["scoring"]["orbit_min_span_deg"]
+    scores = read_parquet(args.scores)
+    episode_id = config["report"]["orbit_sweep"]["episode_id"] or figures.choose_orbit_episode(
+        scores, min_span
+    )
+    path = Path(args.episodes_dir) / f"{episode_id}.parquet"
+    if not path.exists():
+        raise SystemExit(f"episode log {path} (report.orbit_sweep.episode_id) does not exist")
+    episode = read_parquet_metadata(path).get("episode")
+    if episode is None:
+        raise SystemExit(f"{path}: no 'coralplan.episode' metadata")
+    log.info("orbit sweep of episode %s", episode_id)
+    fig = figures.orbit_sweep(read_parquet(path), episode, min_span)
+    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
+
+
+def cmd_kc(args: argparse.Namespace) -> None:
+    config = json.loads(args.config_json)
+    cohorts = compare.split_paired(read_parquet(args.paired))
+    fig = figures.kc_panel(
+        cohorts["paired_sim"], cohorts["paired_hardware"], _hardware_label(args.paired)
+    )
+    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
+
+
+def cmd_sensitivity(args: argparse.Namespace) -> None:
+    config = json.loads(args.config_json)
+    scores = dict(_key_path(item) for item in args.scores)
+    frames = {s: read_parquet(scores[s]) for s in config["scoring"]["settings"]}
+    fig = figures.sensitivity(frames, config["scoring"]["settings"])
+    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
+
+
+def cmd_conditions(args: argparse.Namespace) -> None:
+    config = json.loads(args.config_json)
+    fig = figures.completion_by_condition(read_parquet(args.scores))
+    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
+
+
+def cmd_confusion(args: argparse.Namespace) -> None:
+    config = json.loads(args.config_json)
+    cfg = config["report"]["confusion"]
+    if not (len(args.predictions) == len(args.references) == len(cfg["splits"])):
+        raise SystemExit("need one --predictions and one --references per report.confusion.splits")
+    panels = {}
+    for split, pred_path, ref_path in zip(
+        cfg["splits"], args.predictions, args.references, strict=True
+    ):
+        pred = read_parquet(pred_path).set_index("record_id")
+        ref = read_parquet(ref_path)
+        ref = ref[ref["primitive"].notna()].set_index("record_id")
+        missing = ref.index.difference(pred.index)
+        if len(missing):
+            raise SystemExit(f"{pred_path}: no prediction for {list(missing[:5])}")
+        primitive = pred["primitive"].where(pred["accepted"].astype(bool))
+        panels[split] = (ref["primitive"], primitive.reindex(ref.index).astype(object))
+    fig = figures.confusion_matrices(panels, cfg["model"])
+    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m coralplan.report")
+    parser.add_argument("--threads", type=int, default=1)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("compare", help="reproduced vs published numbers and claims")
+    p.add_argument("--config-json", required=True, help="the resolved config")
+    p.add_argument("--published", default=None, help="default resources/paper/published.yaml")
+    p.add_argument("--scores", action="append", default=[], help="COHORT:SETTING=PATH")
+    p.add_argument("--paired", default=None, help="hardware stage per-pair scores")
+    p.add_argument("--planner", default=None, help="results/planner/scores.parquet")
+    p.add_argument("--splits-dir", default=None)
+    p.add_argument("--records", default=None)
+    p.add_argument("--dhash", default=None)
+    p.add_argument("--out-md", required=True)
+    p.add_argument("--out-csv", required=True)
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("fig-orbit", help="orbit sweep of one episode vs the criterion")
+    p.add_argument("--config-json", required=True)
+    p.add_argument("--scores", required=True, help="factorial scores, main setting")
+    p.add_argument("--episodes-dir", required=True)
+    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
+    p.set_defaults(func=cmd_orbit)
+
+    p = sub.add_parser("fig-kc", help="K/C 2x2 panel, simulation and hardware")
+    p.add_argument("--config-json", required=True)
+    p.add_argument("--paired", required=True)
+    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
+    p.set_defaults(func=cmd_kc)
+
+    p = sub.add_parser("fig-sensitivity", help="observation completion per setting")
+    p.add_argument("--config-json", required=True)
+    p.add_argument("--scores", action="append", required=True, help="SETTING=PATH")
+    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
+    p.set_defaults(func=cmd_sensitivity)
+
+    p = sub.add_parser("fig-conditions", help="completion by target and condition")
+    p.add_argument("--config-json", required=True)
+    p.add_argument("--scores", required=True)
+    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
+    p.set_defaults(func=cmd_conditions)
+
+    p = sub.add_parser("fig-confusion", help="primitive confusion matrix of one model")
+    p.add_argument("--config-json", required=True)
+    p.add_argument("--predictions", nargs="+", required=True)
+    p.add_argument("--references", nargs="+", required=True)
+    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
+    p.set_defaults(func=cmd_confusion)
+
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="%(levelname)s %(message)s")
+    pin_threads(args.threads)
+    pd.set_option("display.width", 160)
+    args.func(args)
+
+
+if __name__ == "__main__":
+    main()

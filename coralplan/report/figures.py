@@ -1,0 +1,351 @@
+"""The paper's figures, drawn from the stages' scored outputs (matplotlib, Agg).
+
+Every function takes DataFrames and returns a Figure; `save_figure` writes PNG
+and PDF byte-reproducibly (no timestamps, fixed SVG hash salt). Nothing here
+reads a file; the command in `coralplan.report.__main__` does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from coralplan import vocab  # noqa: E402
+from coralplan.io import atomic_path  # noqa: E402
+from coralplan.scoring.metrics import (  # noqa: E402
+    evaluated_frames,
+    four_way_counts,
+    orbit_span_deg,
+)
+
+# The paper's palette (coralplan.tex \definecolor).
+TEAL, BLUE, SAND, GREY = "#1d9e75", "#3465a4", "#d69840", "#5a6068"
+GROUP_COLOURS = {"orbit": TEAL, "patch": SAND, "survey": BLUE, "overall": GREY}
+FORMATS = ("png", "pdf")
+
+PLATFORM_LABELS = {
+    "sim": "simulation",
+    "hardware_emulated": "emulated hardware (pool twin)",
+    "hardware": "physical ROV",
+}
+
+matplotlib.rcParams.update(
+    {
+        "svg.hashsalt": "coralplan",  # fixed ids, so SVG output is reproducible too
+        "pdf.fonttype": 42,
+        "font.size": 8,
+        "axes.titlesize": 9,
+        "axes.spines.top": False,
+        "axes.spines.right": False,
+        "savefig.bbox": "tight",
+    }
+)
+
+
+class FigureInputError(ValueError):
+    """A figure's input lacks what it needs (names the frame and the column)."""
+
+
+def _need(frame: pd.DataFrame, columns: Sequence[str], what: str) -> None:
+    missing = [c for c in columns if c not in frame.columns]
+    if missing:
+        raise FigureInputError(f"{what}: missing columns {missing}")
+    if frame.empty:
+        raise FigureInputError(f"{what}: no rows")
+
+
+def save_figure(fig: Figure, paths: Sequence[str | Path], dpi: int = 200) -> list[Path]:
+    """Write the figure to each path (format from the suffix: .png or .pdf), atomically."""
+    out = []
+    for path in map(Path, paths):
+        fmt = path.suffix.lstrip(".")
+        if fmt not in FORMATS:
+            raise ValueError(f"{path}: figure format must be one of {FORMATS}")
+        # No wall-clock metadata: the same figure gives the same bytes.
+        meta = {"Software": None} if fmt == "png" else {"CreationDate": None, "ModDate": None}
+        with atomic_path(path, suffix=f".{fmt}") as tmp:
+            fig.savefig(tmp, format=fmt, dpi=dpi, metadata=meta)
+        out.append(path)
+    plt.close(fig)
+    return out
+
+
+def hardware_label(platforms: Sequence[str] | None = None, label: str | None = None) -> str:
+    """How the hardware side is named: 'emulated hardware (pool twin)' unless every
+    episode is from the physical ROV. `label` (the hardware stage's own, from its
+    output metadata) wins when given."""
+    if label:
+        return label
+    if not platforms:
+        raise FigureInputError("hardware data source unknown: no platform recorded")
+    if all(p == "hardware" for p in platforms):
+        return PLATFORM_LABELS["hardware"]
+    return PLATFORM_LABELS["hardware_emulated"]
+
+
+# ----------------------------------------------------------------- orbit sweep
+
+
+def choose_orbit_episode(scores: pd.DataFrame, min_span_deg: float) -> str:
+    """The episode the orbit-sweep figure shows, chosen by rule, not by eye.
+
+    Like the paper's Fig. 1: an executed orbit that keeps the target, with the
+    sweep closest below the criterion; if every such orbit meets it, the one
+    with the smallest sweep. Ties go to the smaller episode id.
+    """
+    _need(
+        scores, ["episode_id", "executed_primitive", "keeping_pass", "coverage_measure"], "scores"
+    )
+    orbits = scores[(scores["executed_primitive"] == "orbit")].copy()
+    if orbits.empty:
+        raise FigureInputError("scores: no episode executed orbit")
+    kept = orbits[orbits["keeping_pass"].astype(bool)]
+    pool = kept if not kept.empty else orbits
+    short = pool[pool["coverage_measure"] < min_span_deg]
+    if not short.empty:
+        pick = short.sort_values(["coverage_measure", "episode_id"], ascending=[False, True])
+    else:
+        pick = pool.sort_values(["coverage_measure", "episode_id"])
+    return str(pick["episode_id"].iloc[0])
+
+
+def orbit_sweep(
+    frames: pd.DataFrame, episode: Mapping[str, Any], min_span_deg: float = 150.0
+) -> Figure:
+    """Target-relative azimuth against time of one episode, its span against the criterion."""
+    _need(frames, ["t", "azimuth_deg", "valid", "post_transient"], "episode frames")
+    scored = evaluated_frames(frames)
+    if scored.empty:
+        raise FigureInputError(f"episode {episode.get('episode_id')}: no evaluated frames")
+    # The span is the scoring's own number; the curve is the azimuth unwrapped
+    # over all frames, with the evaluated frames drawn on top of it.
+    span = orbit_span_deg(scored["azimuth_deg"])
+    passed = span >= min_span_deg
+    unwrapped = pd.Series(
+        np.degrees(np.unwrap(np.radians(frames["azimuth_deg"].to_numpy(float)))),
+        index=frames.index,
+    )
+    lo = float(unwrapped.loc[scored.index].min())
+    hi = lo + span
+    fig, ax = plt.subplots(figsize=(3.5, 2.4))
+    ax.plot(frames["t"], unwrapped, color=GREY, lw=0.8, alpha=0.5, label="all frames")
+    ax.plot(scored["t"], unwrapped.loc[scored.index], color=TEAL, lw=1.4, label="evaluated frames")
+    ax.axhspan(
+        lo, lo + min_span_deg, color=SAND, alpha=0.15, lw=0, label=f"{min_span_deg:g}° criterion"
+    )
+    for y in (lo, hi):
+        ax.axhline(y, color=TEAL, lw=0.6, ls="--")
+    t_end = float(scored["t"].max())
+    ax.annotate(
+        "",
+        xy=(t_end, hi),
+        xytext=(t_end, lo),
+        arrowprops={"arrowstyle": "<->", "color": TEAL, "lw": 0.9},
+    )
+    verdict = "meets" if passed else f"{min_span_deg - span:.0f}° short of"
+    ax.text(
+        0.02,
+        0.97,
+        f"span {span:.0f}° ({verdict} {min_span_deg:g}°)",
+        transform=ax.transAxes,
+        va="top",
+        fontsize=8,
+    )
+    ax.set_xlabel("time since execution start (s)")
+    ax.set_ylabel("target-relative azimuth (°, unwrapped)")
+    ax.set_title(
+        f"Orbit sweep, episode {episode.get('episode_id', '?')} "
+        f"({episode.get('target', '?')}, {PLATFORM_LABELS.get(episode.get('platform'), 'simulation')})"
+    )
+    ax.legend(loc="lower right", fontsize=6, frameon=False)
+    return fig
+
+
+# ----------------------------------------------------------------- K/C panel
+
+KC_CELLS = (
+    ("K pass, C pass", "Observation complete", TEAL),
+    ("K pass, C fail", "Insufficient coverage", SAND),
+    ("K fail, C pass", "Target-keeping failure", BLUE),
+    ("K fail, C fail", "Both criteria fail", GREY),
+)
+
+
+def kc_counts(scores: pd.DataFrame) -> tuple[int, int, int, int]:
+    _need(scores, ["keeping_pass", "coverage_pass"], "scores")
+    return four_way_counts(scores["keeping_pass"].astype(int), scores["coverage_pass"].astype(int))
+
+
+def kc_panel(sim: pd.DataFrame, hw: pd.DataFrame, hw_label: str) -> Figure:
+    """2x2 target-keeping / coverage verdict counts for simulation and hardware."""
+    panels = (("simulation", kc_counts(sim), len(sim)), (hw_label, kc_counts(hw), len(hw)))
+    fig, axes = plt.subplots(1, 2, figsize=(6.0, 2.6))
+    for ax, (title, counts, n) in zip(axes, panels, strict=True):
+        for i, ((cell, meaning, colour), count) in enumerate(zip(KC_CELLS, counts, strict=True)):
+            r, c = divmod(i, 2)
+            ax.add_patch(plt.Rectangle((c, 1 - r), 1, 1, color=colour, alpha=0.18, lw=0))
+            ax.text(c + 0.5, 1.5 - r + 0.2, cell, ha="center", va="center", fontsize=7)
+            ax.text(
+                c + 0.5, 1.5 - r, str(count), ha="center", va="center", fontsize=13, weight="bold"
+            )
+            ax.text(c + 0.5, 1.5 - r - 0.22, meaning, ha="center", va="center", fontsize=6.5)
+        ax.set_xlim(0, 2)
+        ax.set_ylim(0, 2)
+        ax.set_xticks([0.5, 1.5], ["C pass", "C fail"])
+        ax.set_yticks([1.5, 0.5], ["K pass", "K fail"])
+        ax.tick_params(length=0)
+        for spine in ax.spines.values():
+            spine.set_visible(False)
+        ax.set_title(f"{title} (n={n})")
+    fig.suptitle("Target keeping and coverage verdicts, paired cohort", fontsize=9)
+    return fig
+
+
+# ----------------------------------------------------------------- sensitivity
+
+
+def completion_table(scores_by_setting: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
+    """Observation completion (count, n, rate) per setting and reference group."""
+    rows = []
+    for setting, scores in scores_by_setting.items():
+        _need(scores, ["reference_primitive", "O"], f"scores of setting {setting}")
+        groups = [(g, f) for g, f in scores.groupby("reference_primitive", sort=False)]
+        groups.sort(key=lambda gf: vocab.PRIMITIVES.index(gf[0]))
+        for group, frame in [*groups, ("overall", scores)]:
+            k, n = int(frame["O"].astype(int).sum()), len(frame)
+            rows.append({"setting": setting, "group": group, "k": k, "n": n, "rate": k / n})
+    return pd.DataFrame(rows)
+
+
+def sensitivity(
+    scores_by_setting: Mapping[str, pd.DataFrame], thresholds: Mapping[str, Any]
+) -> Figure:
+    """Observation completion under each acceptance setting (settings in the given order)."""
+    table = completion_table(scores_by_setting)
+    settings = list(scores_by_setting)
+    groups = list(dict.fromkeys(table["group"]))
+    fig, ax = plt.subplots(figsize=(4.6, 2.6))
+    width = 0.8 / len(groups)
+    x = np.arange(len(settings))
+    for i, group in enumerate(groups):
+        sub = table[table["group"] == group].set_index("setting").loc[settings]
+        bars = ax.bar(
+            x + (i - (len(groups) - 1) / 2) * width,
+            100 * sub["rate"],
+            width,
+            color=GROUP_COLOURS.get(group, GREY),
+            label=f"{group} (n={int(sub['n'].iloc[0])})",
+        )
+        for bar, k in zip(bars, sub["k"], strict=True):
+            ax.text(
+                bar.get_x() + bar.get_width() / 2,
+                bar.get_height() + 1,
+                str(k),
+                ha="center",
+                va="bottom",
+                fontsize=5.5,
+            )
+    labels = []
+    for s in settings:
+        t = thresholds.get(s, {})
+        labels.append(
+            f"{s}\nρ={t.get('patch_min_fraction', '?')} ε={t.get('patch_tolerance_m', '?')}"
+            f"\nL={t.get('survey_min_span_m', '?')}"
+        )
+    ax.set_xticks(x, labels, fontsize=6)
+    ax.set_ylim(0, 112)
+    ax.set_ylabel("observation completion (%)")
+    ax.set_title("Observation completion under tightened patch/survey criteria")
+    ax.legend(
+        fontsize=6, frameon=False, ncol=len(groups), loc="upper center", bbox_to_anchor=(0.5, -0.32)
+    )
+    return fig
+
+
+# ----------------------------------------------------------------- by target and condition
+
+CONDITIONS = ("target", "turbidity", "lighting")
+
+
+def completion_by_condition(scores: pd.DataFrame) -> Figure:
+    """Observation completion per reference group across targets, turbidity and lighting."""
+    _need(scores, ["reference_primitive", "O", *CONDITIONS], "scores")
+    fig, axes = plt.subplots(1, len(CONDITIONS), figsize=(7.0, 2.4), sharey=True)
+    groups = [p for p in vocab.PRIMITIVES if p in set(scores["reference_primitive"])]
+    for ax, cond in zip(axes, CONDITIONS, strict=True):
+        levels = sorted(scores[cond].dropna().unique(), key=str)
+        x = np.arange(len(levels))
+        width = 0.8 / (len(groups) + 1)
+        series = [(g, scores[scores["reference_primitive"] == g]) for g in groups]
+        for i, (group, frame) in enumerate([*series, ("overall", scores)]):
+            rates = frame.groupby(cond)["O"].mean().reindex(levels)
+            ax.bar(
+                x + (i - len(groups) / 2) * width,
+                100 * rates.to_numpy(float),
+                width,
+                color=GROUP_COLOURS.get(group, GREY),
+                label=group,
+            )
+        ax.set_xticks(x, [str(v) for v in levels], fontsize=6, rotation=30)
+        ax.set_title(f"by {cond}")
+        ax.set_ylim(0, 105)
+    axes[0].set_ylabel("observation completion (%)")
+    axes[-1].legend(fontsize=6, frameon=False, loc="lower right")
+    fig.suptitle(
+        "Observation completion by target and condition (factorial simulation)", fontsize=9
+    )
+    return fig
+
+
+# ----------------------------------------------------------------- confusion matrix
+
+NO_PRIMITIVE = "none"  # rejected or unparseable prediction
+
+
+def confusion(reference: pd.Series, predicted: pd.Series) -> pd.DataFrame:
+    """Counts, rows = reference primitive, columns = predicted (plus 'none')."""
+    rows = list(vocab.PRIMITIVES)
+    cols = [*rows, NO_PRIMITIVE]
+    pred = predicted.where(predicted.isin(rows), NO_PRIMITIVE)
+    table = pd.crosstab(pd.Categorical(reference, rows), pd.Categorical(pred, cols), dropna=False)
+    table.index, table.columns = rows, cols
+    return table
+
+
+def confusion_matrices(panels: Mapping[str, tuple[pd.Series, pd.Series]], model: str) -> Figure:
+    """One confusion matrix per split (`panels`: split -> (reference, predicted))."""
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 2.8), squeeze=False)
+    for ax, (split, (ref, pred)) in zip(axes[0], panels.items(), strict=True):
+        table = confusion(ref, pred)
+        counts = table.to_numpy()
+        share = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
+        ax.imshow(share, cmap="Greens", vmin=0, vmax=1)
+        for (r, c), v in np.ndenumerate(counts):
+            ax.text(
+                c,
+                r,
+                str(v),
+                ha="center",
+                va="center",
+                fontsize=7,
+                color="white" if share[r, c] > 0.6 else "black",
+            )
+        labels = [vocab.label("primitive", p) for p in table.index]
+        ax.set_xticks(range(len(table.columns)), [*labels, NO_PRIMITIVE], rotation=30, fontsize=6)
+        ax.set_yticks(range(len(table.index)), labels, fontsize=6)
+        ax.set_xlabel("predicted primitive")
+        ax.set_ylabel("reference primitive")
+        acc = np.trace(counts[:, : len(table.index)]) / max(counts.sum(), 1)
+        ax.set_title(f"{split} (n={counts.sum()}, Prim {100 * acc:.1f}%)")
+    fig.suptitle(f"Primitive confusion, {model}", fontsize=9)
+    return fig

@@ -1,0 +1,171 @@
+"""Figures from small hand-made frames: content, errors and byte-reproducibility."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from coralplan.report import figures
+
+
+def _texts(fig) -> str:
+    out = [t.get_text() for t in fig.texts]
+    for ax in fig.axes:
+        out += [t.get_text() for t in ax.texts] + [ax.get_title()]
+    return "\n".join(out)
+
+
+def orbit_frames(span: float, n: int = 80) -> pd.DataFrame:
+    az = np.linspace(170.0, 170.0 + span, n)
+    az = (az + 180.0) % 360.0 - 180.0  # crosses the +-180 seam
+    frames = pd.DataFrame(
+        {
+            "frame": np.arange(n, dtype=np.int32),
+            "t": np.arange(n) * 0.2,
+            "azimuth_deg": az,
+            "valid": True,
+            "post_transient": True,
+        }
+    )
+    frames.loc[:4, "post_transient"] = False  # start-up transient: not scored
+    return frames
+
+
+EPISODE = {"episode_id": "T3-clear-ambient-orbit", "target": "T3", "platform": "sim"}
+
+
+def test_orbit_sweep_annotates_span_against_criterion():
+    frames = orbit_frames(140.0)
+    fig = figures.orbit_sweep(frames, EPISODE, 150.0)
+    text = _texts(fig)
+    # the span is over evaluated frames only (the first five are transient)
+    evaluated_span = 140.0 * (len(frames) - 1 - 5) / (len(frames) - 1)
+    assert f"span {evaluated_span:.0f}°" in text
+    assert f"{150 - evaluated_span:.0f}° short of 150°" in text
+    assert "T3-clear-ambient-orbit" in text
+
+
+def test_orbit_sweep_meets_criterion():
+    fig = figures.orbit_sweep(orbit_frames(200.0), EPISODE, 150.0)
+    assert "meets 150°" in _texts(fig)
+
+
+def test_orbit_sweep_without_evaluated_frames_is_an_error():
+    frames = orbit_frames(100.0).assign(valid=False)
+    with pytest.raises(figures.FigureInputError, match="no evaluated frames"):
+        figures.orbit_sweep(frames, EPISODE, 150.0)
+
+
+def test_choose_orbit_episode_rule():
+    scores = pd.DataFrame(
+        {
+            "episode_id": ["a", "b", "c", "d", "e"],
+            "executed_primitive": ["orbit", "orbit", "orbit", "patch", "orbit"],
+            "keeping_pass": [True, True, False, True, True],
+            "coverage_measure": [120.0, 140.0, 149.0, 0.99, 170.0],
+        }
+    )
+    # kept orbit with the sweep closest below 150: b (c is closer but lost the target)
+    assert figures.choose_orbit_episode(scores, 150.0) == "b"
+    all_pass = scores.assign(coverage_measure=[160.0, 155.0, 151.0, 0.9, 170.0])
+    assert figures.choose_orbit_episode(all_pass, 150.0) == "b"
+    with pytest.raises(figures.FigureInputError, match="no episode executed orbit"):
+        figures.choose_orbit_episode(scores[scores["executed_primitive"] == "patch"], 150.0)
+
+
+def test_figures_are_byte_reproducible(tmp_path):
+    paths = []
+    for run in ("a", "b"):
+        fig = figures.orbit_sweep(orbit_frames(132.0), EPISODE, 150.0)
+        paths.append(
+            figures.save_figure(fig, [tmp_path / f"{run}.png", tmp_path / f"{run}.pdf"], dpi=60)
+        )
+    for first, second in zip(*paths, strict=True):
+        assert first.read_bytes() == second.read_bytes()
+    assert paths[0][0].read_bytes()[:4] == b"\x89PNG"
+    assert b"CreationDate" not in paths[0][1].read_bytes()
+    with pytest.raises(ValueError, match="format"):
+        figures.save_figure(figures.orbit_sweep(orbit_frames(132.0), EPISODE), [tmp_path / "x.svg"])
+
+
+def kc_frame(counts: tuple[int, int, int, int]) -> pd.DataFrame:
+    keep = [1] * counts[0] + [1] * counts[1] + [0] * counts[2] + [0] * counts[3]
+    cover = [1] * counts[0] + [0] * counts[1] + [1] * counts[2] + [0] * counts[3]
+    return pd.DataFrame(
+        {"keeping_pass": np.array(keep, bool), "coverage_pass": np.array(cover, bool)}
+    )
+
+
+def test_kc_panel_counts_and_hardware_label():
+    sim, hw = kc_frame((30, 5, 1, 0)), kc_frame((28, 6, 0, 2))
+    assert figures.kc_counts(sim) == (30, 5, 1, 0)
+    label = figures.hardware_label(["hardware_emulated"] * 3 + ["hardware"])
+    assert label == "emulated hardware (pool twin)"
+    fig = figures.kc_panel(sim, hw, label)
+    titles = [ax.get_title() for ax in fig.axes]
+    assert titles == ["simulation (n=36)", "emulated hardware (pool twin) (n=36)"]
+    numbers = [t.get_text() for t in fig.axes[1].texts if t.get_text().isdigit()]
+    assert numbers == ["28", "6", "0", "2"]
+
+
+def test_hardware_label_rules():
+    assert figures.hardware_label(["hardware", "hardware"]) == "physical ROV"
+    assert figures.hardware_label(None, label="Emulated hardware (pool twin)").startswith(
+        "Emulated"
+    )
+    with pytest.raises(figures.FigureInputError, match="data source unknown"):
+        figures.hardware_label([])
+
+
+def scores_frame() -> pd.DataFrame:
+    rows = []
+    for i, ref in enumerate(["orbit", "patch", "survey"] * 8):
+        rows.append(
+            {
+                "episode_id": f"e{i:02d}",
+                "reference_primitive": ref,
+                "O": int(ref != "orbit" or i % 3 == 0),
+                "target": f"T{i % 4 + 1}",
+                "turbidity": ["clear", "low"][i % 2],
+                "lighting": ["ambient", "lamps", "headlight"][i % 3],
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def test_completion_table_and_sensitivity_figure():
+    main = scores_frame()
+    strict = main.assign(O=np.where(main["reference_primitive"] == "patch", 0, main["O"]))
+    table = figures.completion_table({"Main": main, "Strict": strict})
+    got = table.set_index(["setting", "group"])["k"].to_dict()
+    assert got[("Main", "patch")] == 8 and got[("Strict", "patch")] == 0
+    assert got[("Main", "overall")] == int(main["O"].sum())
+    assert list(table[table["setting"] == "Main"]["group"]) == [
+        "orbit",
+        "patch",
+        "survey",
+        "overall",
+    ]
+    thresholds = {"Main": {"patch_min_fraction": 0.8}, "Strict": {"patch_min_fraction": 0.95}}
+    fig = figures.sensitivity({"Main": main, "Strict": strict}, thresholds)
+    assert fig.axes[0].get_xticklabels()[1].get_text().startswith("Strict\nρ=0.95")
+
+
+def test_completion_by_condition():
+    fig = figures.completion_by_condition(scores_frame())
+    assert [ax.get_title() for ax in fig.axes] == ["by target", "by turbidity", "by lighting"]
+    with pytest.raises(figures.FigureInputError, match="lighting"):
+        figures.completion_by_condition(scores_frame().drop(columns="lighting"))
+
+
+def test_confusion_counts_with_rejected_predictions():
+    ref = pd.Series(["orbit", "orbit", "patch", "survey", "top_view"])
+    pred = pd.Series(["orbit", None, "survey", "survey", "hover"])
+    table = figures.confusion(ref, pred)
+    assert list(table.columns) == ["orbit", "patch", "survey", "top_view", "none"]
+    assert table.loc["orbit", "orbit"] == 1 and table.loc["orbit", "none"] == 1
+    assert table.loc["patch", "survey"] == 1 and table.loc["top_view", "none"] == 1
+    assert int(table.to_numpy().sum()) == 5
+    fig = figures.confusion_matrices({"test": (ref, pred)}, "full-seed42")
+    assert fig.axes[0].get_title() == "test (n=5, Prim 40.0%)"

@@ -1,0 +1,57 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: The report stage (figures, the comparison with the published paper, snakemake --report).
+type: object
+additionalProperties: false
+properties:
+  stages:
+    type: array
+    items: {type: string, enum: [data, planner, sim, hardware]}
+    default: [data, planner, sim, hardware]
+    description: stages whose outputs the comparison and the figures read (each only once the stage has landed and its config section is present and enabled)
+  figures:
+    type: array
+    items: {type: string, enum: [orbit_sweep, kc_panel, sensitivity, completion_by_condition, confusion_seed42]}
+    default: [orbit_sweep, kc_panel, sensitivity, completion_by_condition, confusion_seed42]
+    description: figures to build under results/figures/ (PNG + PDF each)
+  dpi:
+    type: integer
+    minimum: 50
+    default: 200
+    description: resolution of the PNG figures
+  sim_planner:
+    type: [string, "null"]
+    pattern: "^[A-Za-z0-9_-]+$"
+    default: null
+    description: sim planner (a sim.planners name) whose factorial episodes and scores the figures and the comparison read; null = the default planner (the first of sim.planners, the seed-42 CoralPlan checkpoint)
+  paired_scores:
+    type: string
+    default: results/hardware/paired_scores.parquet
+    description: the hardware stage's per-pair scores (sim_*/hw_* columns), read for Table IV numbers and the K/C panel
+  pair_key:
+    type: string
+    default: pair_id
+    description: column identifying a simulation-hardware pair in the paired scores
+  orbit_sweep:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      episode_id:
+        type: [string, "null"]
+        default: null
+        description: episode shown in the orbit-sweep figure; null picks by rule (an executed orbit that keeps the target with the sweep closest below the criterion, else the smallest sweep)
+  confusion:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      model:
+        type: string
+        default: full-seed42
+        description: prediction folder (results/planner/predictions/<model>/) of the confusion-matrix figure; the seed-42 CoralPlan adapter
+      splits:
+        type: array
+        items: {type: string}
+        minItems: 1
+        default: [test, wild]
+        description: splits drawn, one panel each
