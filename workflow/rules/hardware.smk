@@ -1,1 +1,155 @@
-# Rules of the hardware stage (see docs/contracts.md).
+# Hardware stage: pool logs (real ones from hardware.logs_dir, else the emulated
+# pool twin), their merge into episode logs, the 36 simulated counterparts and
+# the paired scoring of Table IV. See resources/hardware/README.md.
+
+from coralplan.hardware import targets as hwt
+
+# Jobs get the sections they read (a change elsewhere does not rerun them); the
+# table jobs get the whole config for the provenance stamp.
+HW_CFG_JSON = json.dumps(config, sort_keys=True, default=str)
+HW_JOB_JSON = json.dumps(
+    {
+        k: config.get(k)
+        for k in ("threads_per_job", "hardware", "sim", "scoring", "planner")
+    },
+    sort_keys=True,
+    default=str,
+)
+HW_PATHS = hwt.episode_paths(config) if config["hardware"]["enabled"] else {}
+
+
+rule hardware_manifest:
+    output:
+        "results/hardware/pairs.csv",
+    log:
+        "results/logs/hardware/manifest.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=2,
+    params:
+        cfg=HW_JOB_JSON,
+    shell:
+        "python -m coralplan.hardware manifest --config-json {params.cfg:q}"
+        " --out {output} > {log} 2>&1"
+
+
+if not hwt.uses_real_logs(config):
+
+    rule hardware_emulate:
+        input:
+            planner=hwt.planner_files(config),
+        output:
+            directory("results/hardware/logs/hw-{pair_id}"),
+        log:
+            "results/logs/hardware/emulate/{pair_id}.log",
+        conda:
+            "../envs/coralplan.yaml"
+        threads: config["threads_per_job"]
+        resources:
+            mem_mb=3000,
+            runtime=20,
+        params:
+            cfg=HW_JOB_JSON,
+        shell:
+            "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
+            " emulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id}"
+            " --out {output} > {log} 2>&1"
+
+
+rule hardware_merge:
+    input:
+        hwt.log_folder_input(config),
+    output:
+        episode="results/hardware/episodes/{hw_id}.parquet",
+        report="results/hardware/merge/{hw_id}.json",
+    log:
+        "results/logs/hardware/merge/{hw_id}.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    params:
+        cfg=HW_JOB_JSON,
+    shell:
+        "python -m coralplan.hardware merge --config-json {params.cfg:q} --folder {input}"
+        " --out {output.episode} --report {output.report} > {log} 2>&1"
+
+
+rule hardware_simulate:
+    input:
+        planner=hwt.planner_files(config),
+    output:
+        "results/hardware/sim/episodes/simhw-{pair_id}.parquet",
+    log:
+        "results/logs/hardware/simulate/{pair_id}.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: config["threads_per_job"]
+    resources:
+        mem_mb=3000,
+        runtime=20,
+    params:
+        cfg=HW_JOB_JSON,
+    shell:
+        "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
+        " simulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id}"
+        " --out {output} > {log} 2>&1"
+
+
+rule hardware_merge_report:
+    input:
+        HW_PATHS.get("merge", []),
+    output:
+        multiext("results/hardware/merge_report", ".md", ".csv"),
+    log:
+        "results/logs/hardware/merge_report.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=2,
+    params:
+        cfg=HW_CFG_JSON,
+        unlabelled=hwt.unlabelled_recordings(config),
+    shell:
+        "python -m coralplan.hardware merge-report --config-json {params.cfg:q}"
+        " --reports {input} --unlabelled {params.unlabelled}"
+        " --out-stem results/hardware/merge_report > {log} 2>&1"
+
+
+rule hardware_paired:
+    input:
+        manifest="results/hardware/pairs.csv",
+        hw=HW_PATHS.get("hw", []),
+        sim=HW_PATHS.get("sim", []),
+    output:
+        scores="results/hardware/paired_scores.parquet",
+        table=multiext("results/tables/paired", ".tex", ".md", ".csv"),
+        agreement=multiext("results/tables/paired_agreement", ".md", ".csv"),
+        kc="results/tables/paired_kc.csv",
+    log:
+        "results/logs/hardware/paired.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    params:
+        cfg=HW_CFG_JSON,
+    shell:
+        "python -m coralplan.hardware paired --config-json {params.cfg:q}"
+        " --manifest {input.manifest} --hw {input.hw} --sim {input.sim}"
+        " --out-scores {output.scores} --out-table results/tables/paired"
+        " --out-agreement results/tables/paired_agreement --out-kc {output.kc} > {log} 2>&1"
+
+
+localrules:
+    hardware_manifest,
+    hardware_merge_report,

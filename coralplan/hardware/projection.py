@@ -1,0 +1,154 @@
+"""Frames, poses and the projected reference mask of the registered target geometry.
+
+Camera convention here is OpenCV's (x right, y down, z forward). The episode
+log stores MuJoCo's camera convention (looking along -z, y up):
+R_mujoco = R_opencv @ diag(1, -1, -1).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from coralplan.hardware.logformat import Y_UP_TO_Z_UP, Calibration, TargetGeometry
+from coralplan.scoring.geometry import quat_to_mat
+
+OPENCV_TO_MUJOCO_CAM = np.diag([1.0, -1.0, -1.0])
+NEAR_M = 0.01  # near clipping plane: geometry closer than 1 cm to the lens is cut
+SUBPIXEL_BITS = 4  # fillConvexPoly fixed-point precision
+
+
+def mat_to_quat_wxyz(rot: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) -> (..., 4) unit quaternions (w, x, y, z) with w >= 0."""
+    xyzw = Rotation.from_matrix(np.asarray(rot, float).reshape(-1, 3, 3)).as_quat()
+    wxyz = np.concatenate([xyzw[:, 3:], xyzw[:, :3]], axis=1)
+    wxyz *= np.where(wxyz[:, :1] < 0, -1.0, 1.0)
+    return wxyz.reshape(*np.shape(rot)[:-2], 4)
+
+
+def xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
+    q = np.asarray(q, float)
+    return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)
+
+
+def mocap_to_world(pos: np.ndarray, quat_xyzw: np.ndarray, up_axis: str):
+    """Motive positions/quaternions -> world (z up) positions and rotation matrices."""
+    rot = quat_to_mat(xyzw_to_wxyz(quat_xyzw))
+    pos = np.asarray(pos, float)
+    if up_axis == "z":
+        return pos, rot
+    a = Y_UP_TO_Z_UP
+    return pos @ a.T, a @ rot @ a.T
+
+
+def world_to_mocap(pos: np.ndarray, rot: np.ndarray, up_axis: str = "y"):
+    """Inverse of `mocap_to_world`: world positions/rotations -> Motive (pos, quat_xyzw)."""
+    pos = np.asarray(pos, float)
+    rot = np.asarray(rot, float)
+    if up_axis == "y":
+        a = Y_UP_TO_Z_UP
+        pos, rot = pos @ a, a.T @ rot @ a
+    wxyz = mat_to_quat_wxyz(rot)
+    return pos, np.concatenate([wxyz[..., 1:], wxyz[..., :1]], axis=-1)
+
+
+def camera_pose(veh_pos: np.ndarray, veh_rot: np.ndarray, calib: Calibration):
+    """World camera optical centres (n,3) and OpenCV camera-to-world rotations (n,3,3)."""
+    r_vc = quat_to_mat(calib.q_vehicle_camera)
+    cam_pos = veh_pos + np.einsum("nij,j->ni", veh_rot, calib.t_vehicle_camera)
+    cam_rot = np.einsum("nij,jk->nik", veh_rot, r_vc)
+    return cam_pos, cam_rot
+
+
+def _clip_near(poly: np.ndarray, near: float) -> np.ndarray:
+    """Sutherland-Hodgman clip of a camera-frame polygon against z >= near."""
+    out = []
+    n = len(poly)
+    for i in range(n):
+        a, b = poly[i], poly[(i + 1) % n]
+        ina, inb = a[2] >= near, b[2] >= near
+        if ina:
+            out.append(a)
+        if ina != inb:
+            s = (near - a[2]) / (b[2] - a[2])
+            out.append(a + s * (b - a))
+    return np.asarray(out, float).reshape(-1, 3)
+
+
+def valid_normalised_radius(calib: Calibration) -> float:
+    """Largest normalised image radius where the radial distortion stays monotonic.
+
+    Beyond it the polynomial folds back and far-off geometry would be drawn into
+    the image; points are clamped to this radius before distortion.
+    """
+    k = np.zeros(14)
+    d = np.asarray(calib.dist_coeffs, float).ravel()
+    k[: d.size] = d
+    k1, k2, k3 = k[0], k[1], k[4]
+    num = [k1, k2, k3]
+    den = [k[5], k[6], k[7]]
+    fx, fy = calib.camera_matrix[0, 0], calib.camera_matrix[1, 1]
+    corner = np.hypot(calib.width / fx, calib.height / fy)  # generous bound of the image
+    r = np.linspace(0.0, 4.0 * corner + 1.0, 4001)
+    r2 = r * r
+    radial = (1 + num[0] * r2 + num[1] * r2**2 + num[2] * r2**3) / (
+        1 + den[0] * r2 + den[1] * r2**2 + den[2] * r2**3
+    )
+    rd = r * radial
+    bad = np.flatnonzero(np.diff(rd) <= 0)
+    return float(r[bad[0]]) if bad.size else float(r[-1])
+
+
+def project_mask(
+    geometry: TargetGeometry,
+    tgt_pos: np.ndarray,
+    tgt_rot: np.ndarray,
+    cam_pos: np.ndarray,
+    cam_rot_cv: np.ndarray,
+    calib: Calibration,
+    r_max: float | None = None,
+) -> np.ndarray:
+    """Reference mask (H, W) bool: union of the projected triangles, clipped to the image.
+
+    Each triangle is clipped at the near plane, clamped to the distortion's valid
+    radius, projected with `cv2.projectPoints` (intrinsics + distortion) and filled
+    with its own `fillConvexPoly` (one fillPoly over all triangles would use
+    even-odd filling and leave holes).
+    """
+    h, w = calib.height, calib.width
+    canvas = np.zeros((h, w), dtype=np.uint8)
+    r_max = valid_normalised_radius(calib) if r_max is None else r_max
+    world = tgt_pos + geometry.vertices @ tgt_rot.T
+    cam = (world - cam_pos) @ cam_rot_cv  # = R^T (X - c), row-wise
+    tri = cam[geometry.triangles]  # (m, 3, 3)
+    in_front = tri[:, :, 2] >= NEAR_M
+    keep_all = in_front.all(axis=1)
+    polys = [t for t in tri[keep_all]]
+    for t in tri[in_front.any(axis=1) & ~keep_all]:
+        clipped = _clip_near(t, NEAR_M)
+        if len(clipped) >= 3:
+            polys.append(clipped)
+    if not polys:
+        return canvas.astype(bool)
+    sizes = [len(p) for p in polys]
+    pts = np.concatenate(polys, axis=0)
+    xy = pts[:, :2] / pts[:, 2:3]
+    rad = np.hypot(xy[:, 0], xy[:, 1])
+    scale = np.where(rad > r_max, r_max / np.maximum(rad, 1e-12), 1.0)
+    xy = xy * scale[:, None]
+    obj = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
+    img, _ = cv2.projectPoints(
+        obj.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), calib.camera_matrix, calib.dist_coeffs
+    )
+    img = img.reshape(-1, 2)
+    fixed = np.round(img * (1 << SUBPIXEL_BITS)).astype(np.int64)
+    # Keep fixed-point coordinates inside what OpenCV's int32 rasteriser accepts.
+    lim = (max(h, w) * 8) << SUBPIXEL_BITS
+    fixed = np.clip(fixed, -lim, lim).astype(np.int32)
+    start = 0
+    for n in sizes:
+        poly = fixed[start : start + n]
+        start += n
+        cv2.fillConvexPoly(canvas, poly, 1, lineType=cv2.LINE_8, shift=SUBPIXEL_BITS)
+    return canvas.astype(bool)

@@ -1,0 +1,113 @@
+"""Episode ids, input paths and final targets of the hardware stage.
+
+With `hardware.logs_dir` set, the recordings found there are used as they are
+(the episode ids are their folder names); otherwise the emulated pool twin
+writes one folder per pair under `results/hardware/logs/`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from coralplan.hardware import logformat, pairs
+
+HW_DIR = "results/hardware"
+TABLES = "results/tables"
+TWIN_LOGS = f"{HW_DIR}/logs"
+
+
+def uses_real_logs(config: Mapping[str, Any]) -> bool:
+    return config["hardware"].get("logs_dir") is not None
+
+
+def manifest_rows(config: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Manifest rows of every recording in the configured real-log folder."""
+    root = config["hardware"]["logs_dir"]
+    return [logformat.read_manifest_row(f) for f in logformat.list_log_folders(root)]
+
+
+def pair_manifest(config: Mapping[str, Any]) -> pd.DataFrame:
+    if uses_real_logs(config):
+        return pairs.manifest_from_logs(manifest_rows(config))
+    return pairs.design_manifest(config)
+
+
+def unlabelled_recordings(config: Mapping[str, Any]) -> list[str]:
+    if not uses_real_logs(config):
+        return []
+    return [m["episode_id"] for m in manifest_rows(config) if not logformat.is_labelled(m)]
+
+
+def hw_episode_ids(config: Mapping[str, Any]) -> list[str]:
+    return pair_manifest(config)["hw_episode_id"].tolist()
+
+
+def sim_episode_ids(config: Mapping[str, Any]) -> list[str]:
+    return pair_manifest(config)["sim_episode_id"].tolist()
+
+
+def log_folder(config: Mapping[str, Any], hw_id: str) -> str:
+    root = config["hardware"]["logs_dir"] if uses_real_logs(config) else TWIN_LOGS
+    return str(Path(root) / hw_id)
+
+
+def log_folder_input(config: Mapping[str, Any]):
+    """Snakemake input function: the log folder of wildcard `hw_id`."""
+    return lambda wildcards: log_folder(config, wildcards.hw_id)
+
+
+def episode_paths(config: Mapping[str, Any]) -> dict[str, list[str]]:
+    return {
+        "hw": [f"{HW_DIR}/episodes/{e}.parquet" for e in hw_episode_ids(config)],
+        "sim": [f"{HW_DIR}/sim/episodes/{e}.parquet" for e in sim_episode_ids(config)],
+        "merge": [f"{HW_DIR}/merge/{e}.json" for e in hw_episode_ids(config)],
+    }
+
+
+def final_targets(config: Mapping[str, Any]) -> list[str]:
+    if "hardware" not in config or not config["hardware"].get("enabled", True):
+        return []
+    return [
+        *(f"{TABLES}/paired.{ext}" for ext in ("tex", "md", "csv")),
+        f"{TABLES}/paired_agreement.md",
+        f"{TABLES}/paired_agreement.csv",
+        f"{TABLES}/paired_kc.csv",
+        f"{HW_DIR}/merge_report.md",
+        f"{HW_DIR}/merge_report.csv",
+    ]
+
+
+def planner_spec(config: Mapping[str, Any]) -> dict[str, Any]:
+    """The `sim.planners` entry that plans on both platforms."""
+    planners = config["sim"]["planners"]
+    name = config["hardware"].get("planner")
+    if name is None:
+        return dict(planners[0])
+    for spec in planners:
+        if spec["name"] == name:
+            return dict(spec)
+    known = [p["name"] for p in planners]
+    raise KeyError(f"config key 'hardware.planner': '{name}' is not a sim.planners name {known}")
+
+
+def planner_files(config: Mapping[str, Any]) -> list[str]:
+    """Files the planner of `planner_spec` loads (so its jobs wait for training)."""
+    from coralplan.planner import targets as pt
+
+    spec = planner_spec(config)
+    if spec["kind"] == "adapter":
+        adapter = f"{pt.ADAPTERS_DIR}/{spec['setting']}/seed{int(spec['seed'])}"
+        return [pt.base_dir(config), f"{adapter}/adapter_model.safetensors"]
+    if spec["kind"] == "majority":
+        return [f"{pt.ADAPTERS_DIR}/majority/plan.json"]
+    return []
+
+
+def planner_dirs(config: Mapping[str, Any]) -> dict[str, str]:
+    from coralplan.planner import targets as pt
+
+    return {"base": pt.base_dir(config), "adapters": pt.ADAPTERS_DIR}

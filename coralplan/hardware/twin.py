@@ -1,0 +1,376 @@
+"""The emulated pool twin, and the simulated counterparts of the pairs.
+
+The twin stands in for the physical ROV when no real logs are configured. It is
+the same MuJoCo pool and vehicle as the simulator (`coralplan.sim.episode`),
+driven by the same mapper and controller and by the planner on its own camera
+image, but with an independently perturbed plant and sensors, drawn per pair
+from `hardware.twin`:
+
+- plant: vehicle mass error (the controller and the buoyancy trim keep the
+  nominal mass), hull drag error (the fluid model's water density scaled; the
+  controller keeps the drag identified on the nominal model), per-thruster gain
+  errors, actuation latency (thrust commands delayed by whole control ticks),
+  a horizontal water current of random direction;
+- sensors: motion capture sampled at `mocap_rate_hz` with position and rotation
+  noise and occlusion bursts (blank cells), a camera-mocap clock offset (recovered
+  by the merge from strobe sync events), camera timestamp jitter and corrupt
+  frames, radial lens distortion applied to the image and the masks (the
+  calibration file carries a small calibration error), and erosion/dilation
+  noise on the verified masks;
+- the mapper instantiates the primitive from the *measured* (mocap) target and
+  start poses, as on hardware.
+
+It writes exactly the documented log format (resources/hardware/README.md); the
+merge then reads it like a real log. Its results are labelled "emulated
+hardware (pool twin)" everywhere. Simplification (stated, not hidden): the
+controller's feedback is the true vehicle state, not the streamed mocap pose.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from collections import deque
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import pandas as pd
+from scipy.spatial.transform import Rotation
+
+from coralplan.hardware import logformat as lf
+from coralplan.hardware import targets as hwt
+from coralplan.hardware.projection import mat_to_quat_wxyz, world_to_mocap
+from coralplan.io import write_parquet
+from coralplan.scoring.geometry import quat_to_mat
+
+SYNC_STROBES_S = (0.1, 1.1, 2.1)  # sim times of the strobe flashes seen on both clocks
+SYNC_STAMP_SD_S = 0.0003  # timestamp noise of one strobe on either clock
+
+
+def transient_s(config: Mapping[str, Any]) -> float:
+    """The simulator's frame-selection transient (the same rule on both platforms)."""
+    return float(config["sim"]["episode"]["transient_s"])
+
+
+def pair_row(config: Mapping[str, Any], pair_id: str) -> dict[str, Any]:
+    manifest = hwt.pair_manifest(config)
+    sel = manifest[manifest["pair_id"] == pair_id]
+    if len(sel) != 1:
+        raise KeyError(f"pair '{pair_id}' is not in the pair manifest")
+    return sel.iloc[0].to_dict()
+
+
+def episode_row(config: Mapping[str, Any], pair: Mapping[str, Any], episode_id: str) -> dict:
+    """The sim-episode manifest row of one side of a pair (clear water, pool lighting)."""
+    hw = config["hardware"]
+    return {
+        "episode_id": episode_id,
+        "target": pair["target"],
+        "turbidity": hw["turbidity"],
+        "lighting": hw["lighting"],
+        "reference_primitive": pair["reference_primitive"],
+        "task_text": pair["task_text"],
+        "labelled": True,
+        "seed": int(pair["seed"]),
+    }
+
+
+def _plan(planner, image: np.ndarray, text: str) -> dict[str, Any]:
+    from coralplan.planner.parser import parse_plan
+
+    raw = planner.predict([image], [text])[0]
+    p = parse_plan(raw)
+    return {"raw_text": raw, **p.slots(), "accepted": p.accepted, "n_fields": p.n_fields,
+            "executable": p.executable}  # fmt: skip
+
+
+def _load_planner(config, base_dir: Path, adapters_dir: Path):
+    from coralplan.planner.api import load_planner
+
+    spec = hwt.planner_spec(config)
+    return spec["name"], load_planner(spec, base_dir, adapters_dir)
+
+
+# ----------------------------------------------------------------- counterpart
+
+
+def simulate_counterpart(
+    config: Mapping[str, Any], pair_id: str, out: Path, base_dir: Path, adapters_dir: Path
+) -> None:
+    """The simulated side of a pair: the simulator's own episode runner, unchanged."""
+    from coralplan.sim import episode as sim_episode
+
+    pair = pair_row(config, pair_id)
+    row = episode_row(config, pair, pair["sim_episode_id"])
+    name, planner = _load_planner(config, base_dir, adapters_dir)
+    pool = sim_episode.PoolSim(config["sim"])
+    try:
+        plan = _plan(planner, sim_episode.initial_frame(pool, row), row["task_text"])
+        df, meta = sim_episode.run_episode(pool, row, plan, name)
+    finally:
+        pool.close()
+    # The pair's layout: the sim layout plus this repetition's seeded start pose.
+    meta.update(layout_id=pair["layout_id"], pair_id=pair_id, repetition=int(pair["repetition"]))
+    write_parquet(out, sim_episode.log_table(df), metadata={"episode": meta})
+
+
+# ------------------------------------------------------------------------ twin
+
+
+def draw_perturbation(twin: Mapping[str, Any], seed: int) -> dict[str, Any]:
+    """One pair's plant and sensor errors (independent of the simulated side)."""
+    rng = np.random.default_rng([seed, 0x7717])
+    ang = rng.uniform(0, 2 * np.pi)
+    speed = rng.uniform(0, twin["current_mps"])
+    k1 = rng.uniform(*twin["distortion_k1"])
+    return {
+        "mass_factor": float(1 + twin["mass_rel_sd"] * rng.standard_normal()),
+        "drag_factor": float(max(0.2, 1 + twin["drag_rel_sd"] * rng.standard_normal())),
+        "thruster_gain": (1 + twin["thruster_gain_sd"] * rng.standard_normal(8)).tolist(),
+        "latency_s": float(rng.uniform(*twin["latency_s"])),
+        "current_mps": [float(speed * np.cos(ang)), float(speed * np.sin(ang)), 0.0],
+        "clock_offset_s": float(rng.uniform(*twin["clock_offset_s"])),
+        "take_start_s": float(rng.uniform(1.0, 3.0)),
+        "dist_true": [k1, -k1 / 4, 0.0, 0.0, 0.0],
+        "calib_error": (twin["calib_rel_sd"] * rng.standard_normal(3)).tolist(),
+        "noise_seed": int(rng.integers(2**31)),
+    }
+
+
+def _distortion_maps(k: np.ndarray, dist: np.ndarray, shape: tuple[int, int]):
+    """remap() maps from the pinhole render to the distorted image of the same K."""
+    h, w = shape
+    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    pts = np.stack([u.ravel(), v.ravel()], 1).reshape(-1, 1, 2)
+    und = cv2.undistortPoints(pts, k, dist, P=k).reshape(h, w, 2)
+    return und[..., 0].astype(np.float32), und[..., 1].astype(np.float32)
+
+
+def _noisy_mask(mask: np.ndarray, rng: np.random.Generator, max_px: int) -> np.ndarray:
+    r = int(rng.integers(-max_px, max_px + 1)) if max_px else 0
+    m = mask.astype(np.uint8)
+    kernel = np.ones((3, 3), np.uint8)
+    if r > 0:
+        m = cv2.dilate(m, kernel, iterations=r)
+    elif r < 0:
+        m = cv2.erode(m, kernel, iterations=-r)
+    return m.astype(bool)
+
+
+def _dropouts(n: int, rate_hz: float, twin: Mapping, rng: np.random.Generator) -> np.ndarray:
+    """Boolean (n,) occlusion flags: Poisson bursts of random length."""
+    occ = np.zeros(n, bool)
+    duration = n / rate_hz
+    for _ in range(rng.poisson(twin["mocap_dropout_per_s"] * duration)):
+        start = rng.uniform(0, duration)
+        length = rng.uniform(*twin["mocap_dropout_s"])
+        occ[int(start * rate_hz) : int((start + length) * rate_hz) + 1] = True
+    return occ
+
+
+def _noisy_poses(pos, rot, twin, rng):
+    pos = pos + twin["mocap_pos_sd_m"] * rng.standard_normal(pos.shape)
+    rv = np.radians(twin["mocap_rot_sd_deg"]) * rng.standard_normal((len(rot), 3))
+    return pos, rot @ Rotation.from_rotvec(rv).as_matrix()
+
+
+def emulate_pair(
+    config: Mapping[str, Any], pair_id: str, out: Path, base_dir: Path, adapters_dir: Path
+) -> None:
+    """Run the twin for one pair and write its log folder `out` atomically."""
+    import mujoco
+
+    from coralplan.sim import episode as E
+    from coralplan.sim import scene
+    from coralplan.sim.mapper import Pose
+    from coralplan.sim.vehicle import Reference, Vehicle, WaypointController
+
+    sim = config["sim"]
+    twin = config["hardware"]["twin"]
+    pair = pair_row(config, pair_id)
+    row = episode_row(config, pair, pair["hw_episode_id"])
+    pert = draw_perturbation(twin, int(pair["seed"]) + int(pair_id.lstrip("P")))
+    rng = np.random.default_rng(pert["noise_seed"])
+    name, planner = _load_planner(config, base_dir, adapters_dir)
+
+    # Plant: perturbed model; controller and trim: the nominal vehicle.
+    plant = {**sim, "vehicle": {**sim["vehicle"]}}
+    plant["vehicle"]["mass_kg"] = sim["vehicle"]["mass_kg"] * pert["mass_factor"]
+    plant["vehicle"]["current_mps"] = pert["current_mps"]
+    pool = E.PoolSim(plant)
+    pool.model.opt.density *= pert["drag_factor"]
+    nominal = Vehicle(scene.compile_model(sim), sim["vehicle"])
+    tid = row["target"]
+    info = pool.targets[tid]
+    shape = pool.shape
+    k_true = pool.k
+    dist_true = np.asarray(pert["dist_true"], float)
+    map_x, map_y = _distortion_maps(k_true, dist_true, shape)
+    frame_rgb = lambda rgb: cv2.remap(rgb, map_x, map_y, cv2.INTER_LINEAR)  # noqa: E731
+    frame_mask = lambda m: cv2.remap(  # noqa: E731
+        m.astype(np.uint8), map_x, map_y, cv2.INTER_NEAREST
+    ).astype(bool)
+
+    try:
+        scene.apply_lighting(pool.model, row["lighting"])
+        cam_start = pool.start_camera(tid, int(row["seed"]))
+        pool.reset(tid, cam_start)
+        image0 = frame_rgb(pool.render_rgb(row["turbidity"]))
+        plan = _plan(planner, image0, row["task_text"])
+
+        # The mapper sees the target and the start pose through mocap noise.
+        tpos, trot = _noisy_poses(info.pose.pos[None], info.pose.rot[None], twin, rng)
+        target_meas = Pose(tpos[0], mat_to_quat_wxyz(trot[0]))
+        start_meas = cam_start + twin["mocap_pos_sd_m"] * rng.standard_normal(3)
+        executed = plan["primitive"] if plan["executable"] else None
+        if executed is not None:
+            traj = pool.mapper(tid).plan(executed, target_meas, start_meas)
+        else:
+            traj = E.hold_trajectory(start_meas, target_meas.pos, sim["episode"]["idle_s"])
+        duration = traj.duration + sim["episode"]["tail_s"]
+
+        dt_phys = sim["timestep_s"]
+        nsub = max(1, int(round(1.0 / (sim["control_hz"] * dt_phys))))
+        dt_ctrl = nsub * dt_phys
+        n_cam = max(1, int(round(1.0 / (sim["camera"]["rate_hz"] * dt_ctrl))))
+        mocap_every = max(1, int(round(1.0 / (twin["mocap_rate_hz"] * dt_phys))))
+        mocap_hz = 1.0 / (mocap_every * dt_phys)
+        cam_offset = np.asarray(sim["camera"]["pos_m"], float)
+        t_ref, _, veh_ref, vel_ref, acc_ref, yaw_ref, rate_ref = E.reference_path(
+            traj, cam_offset, dt_ctrl, duration
+        )
+        ctrl = WaypointController(nominal, sim["controller"], dt_ctrl)
+        gains = np.asarray(pert["thruster_gain"])
+        lo, hi = sim["vehicle"]["thrust_limits_n"]
+        delay = deque([np.zeros(len(nominal.actuators))] * int(round(pert["latency_s"] / dt_ctrl)))
+        m, d = pool.model, pool.data
+        q_adr = nominal.qpos
+        mocap_t, veh_pos, veh_q, frames, masks = [], [], [], [], []
+        step = 0
+        for k in range(len(t_ref)):
+            t = float(t_ref[k])
+            if k % n_cam == 0:
+                frames.append(t)
+                masks.append(frame_mask(pool.observed_mask(tid)))
+            ref = Reference(
+                veh_ref[k], vel_ref[k], acc_ref[k], float(yaw_ref[k]), float(rate_ref[k])
+            )
+            ctrl(d, ref)
+            delay.append(np.array(d.ctrl[nominal.actuators]))
+            d.ctrl[nominal.actuators] = np.clip(delay.popleft() * gains, lo, hi)
+            for _ in range(nsub):
+                if step % mocap_every == 0:
+                    mocap_t.append(step * dt_phys)
+                    veh_pos.append(np.array(d.qpos[q_adr : q_adr + 3]))
+                    veh_q.append(np.array(d.qpos[q_adr + 3 : q_adr + 7]))
+                nominal.apply_buoyancy(d)
+                mujoco.mj_step(m, d)
+                step += 1
+        tgt_body_pos = np.array(d.xpos[info.body])
+        cam_pos_b = np.array(m.cam_pos[pool.cam_id])
+        cam_rot_b = quat_to_mat(np.array(m.cam_quat[pool.cam_id])) @ np.diag([1.0, -1.0, -1.0])
+    finally:
+        pool.close()
+
+    # ---- sensors and clocks -------------------------------------------------
+    offset, take = pert["clock_offset_s"], pert["take_start_s"]
+    boot = take - offset  # t_vehicle = t_sim + boot, t_mocap = t_sim + take
+    mt = np.asarray(mocap_t)
+    n = len(mt)
+    vpos, vrot = _noisy_poses(np.asarray(veh_pos), quat_to_mat(np.asarray(veh_q)), twin, rng)
+    # The target's rigid-body pivot is its body origin (geometry is in that frame).
+    gpos, grot = _noisy_poses(
+        np.repeat(tgt_body_pos[None], n, 0), np.repeat(info.pose.rot[None], n, 0), twin, rng
+    )
+    bodies = {}
+    for body, (p, r) in (("ROV", (vpos, vrot)), (tid, (gpos, grot))):
+        p_m, q_m = world_to_mocap(p, r)
+        occ = _dropouts(n, mocap_hz, twin, rng)
+        p_m[occ], q_m[occ] = np.nan, np.nan
+        bodies[body] = (q_m, p_m)
+
+    ft = np.asarray(frames)
+    t_frames_v = ft + boot + twin["frame_jitter_s"] * rng.standard_normal(len(ft))
+    status = np.where(rng.random(len(ft)) < twin["corrupt_frame_rate"], "corrupt", "ok")
+    strobes = np.asarray(SYNC_STROBES_S)
+    sync = pd.DataFrame(
+        {
+            "t_vehicle_s": strobes + boot + SYNC_STAMP_SD_S * rng.standard_normal(len(strobes)),
+            "t_mocap_s": strobes + take + SYNC_STAMP_SD_S * rng.standard_normal(len(strobes)),
+        }
+    )
+    fx_e, fy_e, k1_e = pert["calib_error"]
+    k_cal = k_true.copy()
+    k_cal[0, 0] *= 1 + fx_e
+    k_cal[1, 1] *= 1 + fy_e
+    dist_cal = dist_true.copy()
+    dist_cal[0] *= 1 + k1_e
+    dist_cal[1] = -dist_cal[0] / 4
+    calib = lf.Calibration(
+        shape[1], shape[0], k_cal, dist_cal, cam_pos_b, mat_to_quat_wxyz(cam_rot_b)
+    )
+    colony = _colony(tid)
+    geometry = lf.TargetGeometry(tid, colony.reference_point(), colony.vertices, colony.faces)
+    survey_axis = None
+    if executed == "survey" and traj.survey_axis is not None:
+        world = target_meas.rot @ np.asarray(traj.survey_axis, float)
+        survey_axis = np.round(world_to_mocap(world[None], np.eye(3)[None])[0][0], 9).tolist()
+    manifest = {
+        "episode_id": pair["hw_episode_id"],
+        "pair_id": pair_id,
+        "target": tid,
+        "repetition": int(pair["repetition"]),
+        "requested_primitive": pair["reference_primitive"],
+        "task_text": pair["task_text"],
+        "layout_id": pair["layout_id"],
+    }
+    episode = {
+        "platform": "hardware_emulated",
+        "planner": name,
+        "vehicle_rigid_body": "ROV",
+        "target_rigid_body": tid,
+        "mocap_up_axis": "y",
+        "execution_start_vehicle_s": round(boot, 6),
+        "primitive_start_vehicle_s": round(boot + float(traj.t_primitive), 6),
+        "clock_offset_s": None,
+        "executed_primitive": executed,
+        "survey_axis": survey_axis,
+        "water": row["turbidity"],
+        "lighting": row["lighting"],
+        "source_status": "success",
+        "seed": int(pair["seed"]),
+        "notes": "emulated hardware (pool twin); perturbation: "
+        + ", ".join(f"{k}={v}" for k, v in sorted(pert.items()) if k != "noise_seed"),
+        "twin_perturbation": pert,
+    }
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        lf.write_static_files(tmp, manifest, episode, plan["raw_text"], calib, geometry, sync)
+        lf.write_motive_csv(tmp / "mocap.csv", pair_id, mocap_hz, mt + take, bodies)
+        idx = np.arange(len(ft))
+        lf.write_frames_csv(
+            tmp, pd.DataFrame({"frame": idx, "t_vehicle_s": t_frames_v, "status": status})
+        )
+        for i, mask in enumerate(masks):
+            if status[i] == "ok":
+                lf.write_mask_png(tmp, i, _noisy_mask(mask, rng, twin["mask_noise_px"]))
+        (tmp / "images").mkdir()
+        cv2.imwrite(str(tmp / "images" / "000000.png"), cv2.cvtColor(image0, cv2.COLOR_RGB2BGR))
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+
+
+def _colony(tid: str):
+    from coralplan.sim import corals
+
+    return corals.POOL_TARGETS[tid]

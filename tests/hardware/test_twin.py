@@ -1,0 +1,60 @@
+"""The emulated pool twin writes the documented format, and the merge reads it back."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+import yaml
+
+from coralplan.hardware import logformat as lf
+from coralplan.hardware import paired, twin
+from coralplan.hardware.merge import MergeSettings, merge_log
+from coralplan.paths import REPO_ROOT
+from coralplan.workflow import validate_config
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+@pytest.fixture(scope="module")
+def config():
+    with open(REPO_ROOT / "config" / "config.yaml", encoding="utf-8") as fh:
+        cfg = yaml.safe_load(fh)
+    cfg["sim"].update(
+        planners=[{"name": "keyword", "kind": "keyword"}],
+        camera={"width": 80, "height": 60, "rate_hz": 4.0},
+        mapper={"patch": {"hold_s": 2.0}},
+        episode={"tail_s": 0.5, "idle_s": 2.0},
+    )
+    cfg["hardware"]["pairs"] = {"targets": ["T1"], "primitives": ["patch"], "repetitions": 1}
+    return validate_config(cfg)
+
+
+def test_twin_log_is_readable_and_merges(config, tmp_path):
+    folder = tmp_path / "hw-P001"
+    twin.emulate_pair(config, "P001", folder, tmp_path, tmp_path)
+    log = lf.read_log(folder)
+    assert log.episode["platform"] == "hardware_emulated"
+    assert log.manifest["requested_primitive"] == "patch" and log.labelled
+    assert log.mocap_rate_hz == pytest.approx(100.0)
+    assert abs(log.calibration.dist_coeffs[0]) > 0  # lens distortion is emulated
+    table, meta, report = merge_log(log, MergeSettings(transient_s=twin.transient_s(config)))
+    # The clock offset is recovered from the strobes within the sync tolerance.
+    true_offset = log.episode["twin_perturbation"]["clock_offset_s"]
+    assert report["clock"]["offset_s"] == pytest.approx(true_offset, abs=0.002)
+    assert meta["platform"] == "hardware_emulated" and meta["executed_primitive"] == "patch"
+    assert report["n_valid"] >= 0.8 * report["n_frames"]
+    scored = table[table["valid"] & table["post_transient"]]
+    from coralplan.scoring.metrics import frame_ious
+
+    assert np.median(frame_ious(scored)) > 0.6  # projected geometry lands on the target
+    assert paired.hardware_label([meta["platform"]]) == "Emulated hardware (pool twin)"
+
+
+def test_perturbations_are_seeded_and_independent(config):
+    tw = config["hardware"]["twin"]
+    a, b = twin.draw_perturbation(tw, 1), twin.draw_perturbation(tw, 2)
+    assert a == twin.draw_perturbation(tw, 1)
+    assert a["mass_factor"] != b["mass_factor"]
+    assert tw["latency_s"][0] <= a["latency_s"] <= tw["latency_s"][1]
