@@ -18,3 +18,16 @@ planner:
   train: {max_steps: 2, log_every: 1}
   shuffle_seeds: [0]
   inference: {max_new_tokens: 48}
+sim:
+  # 1 target x 1 turbidity x 1 lighting x 3 primitives + 1 unlabelled, small
+  # camera, short primitives: the whole sim stage in well under a minute.
+  targets: [T1]
+  turbidity: [clear]
+  lighting: [ambient]
+  camera: {width: 80, height: 60, rate_hz: 4.0}
+  mapper:
+    orbit: {speed_mps: 0.5}
+    patch: {hold_s: 3.0}
+    survey: {length_m: 2.0, speed_mps: 0.5}
+  episode: {tail_s: 0.5, idle_s: 3.0}
+  unlabelled: {count: 1}

@@ -65,6 +65,32 @@ scoring:
     Medium: {patch_min_fraction: 0.90, patch_tolerance_m: 0.03, survey_min_span_m: 3.80}
     Strict: {patch_min_fraction: 0.95, patch_tolerance_m: 0.02, survey_min_span_m: 4.00}
 
+# Simulation: the MuJoCo pool, the shared motion interface and the factorial
+# suite (targets x turbidity x lighting x reference primitives = 144 episodes,
+# plus unlabelled recordings). Unlisted keys take the defaults of
+# workflow/schemas/sim.schema.yaml (all documented in config/README.md).
+sim:
+  seed: 7
+  pool: {length_m: 10.0, width_m: 6.0, depth_m: 2.0}
+  layout:
+    id: pool-a
+    targets: {T1: [-1.5, -1.2, 0.0], T2: [1.5, -1.2, 0.0], T3: [-1.5, 1.2, 0.0], T4: [1.5, 1.2, 0.0]}
+  vehicle: {mass_kg: 11.0, buoyancy_ratio: 1.01, cob_above_com_m: 0.02, current_mps: [0.0, 0.0, 0.0]}
+  camera: {width: 160, height: 120, fovy_deg: 64.0, rate_hz: 5.0, tilt_deg: 20.0}
+  targets: [T1, T2, T3, T4]
+  turbidity: [clear, low, medium, high]
+  lighting: [ambient, headlight, lamps]
+  primitives: [orbit, patch, survey]
+  mapper:
+    orbit: {standoff_m: 1.0, arc_deg: 180.0, speed_mps: 0.2}
+    patch: {standoff_m: 0.30, hold_s: 10.0}
+    survey: {length_m: 4.4, speed_mps: 0.3, lateral_offset_m: 0.9, height_m: 0.6}
+  unlabelled: {count: 3}
+  # Planners whose predictions are executed; the first is the default (Tables
+  # II and III). Add e.g. {name: keyword, kind: keyword} for its own Table II.
+  planners:
+    - {name: coralplan_seed42, kind: adapter, setting: full, seed: 42}
+
 planner:
   # 'tiny' builds a small random-init Qwen2.5-VL (rule planner_base); the paper
   # profile points this at a local Qwen2.5-VL-7B-Instruct folder.

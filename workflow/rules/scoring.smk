@@ -1,1 +1,154 @@
-# Rules of the scoring stage (see docs/contracts.md).
+# Rules of the scoring stage for the simulated cohorts (see docs/contracts.md):
+# every frozen episode log scored under each named setting of
+# config["scoring"]["settings"] (a new setting adds only these rescoring and
+# table jobs), Table II per planner, Table III and the extra sensitivity grids.
+from coralplan.sim import targets as ST
+
+SC_CFG = json.dumps(
+    {
+        "threads_per_job": THREADS,
+        "scoring": config["scoring"],
+        "data": config["data"],
+        "hardware": config.get("hardware") or {},
+    },
+    sort_keys=True,
+)
+SC_SENS_CFG = json.dumps(
+    {
+        "threads_per_job": THREADS,
+        "scoring": config["scoring"],
+        "data": config["data"],
+        "hardware": config.get("hardware") or {},
+        "sim": {"sensitivity": config["sim"]["sensitivity"]},
+    },
+    sort_keys=True,
+)
+SC_DEFAULT = ST.default_planner(config)
+
+
+wildcard_constraints:
+    cohort=r"sim(-[A-Za-z0-9_-]+)?",
+    setting=r"[A-Za-z][A-Za-z0-9_-]*",
+
+
+localrules:
+    scoring_sim_table_exec,
+    scoring_sim_table_exec_planner,
+
+
+rule scoring_sim:
+    input:
+        logs=lambda w: ST.cohort_logs(config, w.cohort),
+    output:
+        scores="results/scoring/{cohort}/{setting}.parquet",
+    log:
+        "results/logs/scoring/{cohort}/{setting}.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        cfg=SC_CFG,
+    shell:
+        "python -m coralplan.sim score --config-json {params.cfg:q} --setting {wildcards.setting}"
+        " --out {output.scores} --logs {input.logs} > {log} 2>&1"
+
+
+rule scoring_sim_unlabelled:
+    input:
+        logs=lambda w: ST.cohort_logs(config, w.cohort),
+    output:
+        "results/scoring/{cohort}/excluded_unlabelled.csv",
+    log:
+        "results/logs/scoring/{cohort}/unlabelled.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        cfg=SC_CFG,
+        main=config["scoring"]["main_setting"],
+        scratch=lambda w, output: os.path.join(
+            os.path.dirname(output[0]), ".unlabelled_check.parquet"
+        ),
+    shell:
+        "python -m coralplan.sim score --config-json {params.cfg:q} --setting {params.main}"
+        " --out {params.scratch} --unlabelled-out {output} --logs {input.logs} > {log} 2>&1"
+        " && rm -f {params.scratch}"
+
+
+rule scoring_sim_table_exec:
+    input:
+        scores=ST.score_file(config, SC_DEFAULT, config["scoring"]["main_setting"]),
+    output:
+        tables=multiext("results/tables/execution", ".tex", ".md", ".csv"),
+        counts="results/scoring/sim/execution_counts.csv",
+    log:
+        "results/logs/scoring/execution.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=2,
+    params:
+        cfg=SC_CFG,
+        planner=SC_DEFAULT,
+        stem=lambda w, output: os.path.splitext(output.tables[0])[0],
+    shell:
+        "python -m coralplan.sim table-exec --config-json {params.cfg:q} --scores {input.scores}"
+        " --planner {params.planner} --stem {params.stem} --counts {output.counts}"
+        " > {log} 2>&1"
+
+
+# Table II of every further planner in sim.planners: execution_<planner>.*
+rule scoring_sim_table_exec_planner:
+    input:
+        scores=lambda w: ST.score_file(
+            config, w.planner, config["scoring"]["main_setting"]
+        ),
+    output:
+        tables=multiext("results/tables/execution_{planner}", ".tex", ".md", ".csv"),
+        counts="results/scoring/sim-{planner}/execution_counts.csv",
+    log:
+        "results/logs/scoring/execution_{planner}.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=2,
+    params:
+        cfg=SC_CFG,
+        stem=lambda w, output: os.path.splitext(output.tables[0])[0],
+    shell:
+        "python -m coralplan.sim table-exec --config-json {params.cfg:q} --scores {input.scores}"
+        " --planner {wildcards.planner} --stem {params.stem} --counts {output.counts}"
+        " --suffix > {log} 2>&1"
+
+
+rule scoring_sim_table_sensitivity:
+    input:
+        scores=[ST.score_file(config, SC_DEFAULT, s) for s in ST.settings(config)],
+        logs=ST.episode_logs(config, SC_DEFAULT),
+    output:
+        **ST.sensitivity_outputs(),
+    log:
+        "results/logs/scoring/sensitivity.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        cfg=SC_SENS_CFG,
+        stem=lambda w, output: os.path.splitext(output.tex)[0],
+    shell:
+        "python -m coralplan.sim table-sens --config-json {params.cfg:q} --stem {params.stem}"
+        " --groups {output.groups} --grid {output.grid} --sweep {output.sweep}"
+        " --scores {input.scores} --logs {input.logs} > {log} 2>&1"

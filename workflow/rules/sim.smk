@@ -1,1 +1,127 @@
-# Rules of the sim stage (see docs/contracts.md).
+# Rules of the sim stage (see docs/contracts.md): the MJCF pool scene, the
+# factorial manifest, the initial on-board frames, one planning job per planner
+# (all episodes batched), then one job per episode writing its frozen log.
+from coralplan.planner import targets as S_PT
+from coralplan.sim import targets as ST
+
+S_EPISODE_CFG = json.dumps(
+    {"threads_per_job": THREADS, "sim": config["sim"]}, sort_keys=True
+)
+
+
+wildcard_constraints:
+    planner=r"[A-Za-z0-9_-]+",
+    eid=r"[A-Za-z0-9_-]+",
+
+
+localrules:
+    sim_scene,
+    sim_manifest,
+
+
+rule sim_scene:
+    output:
+        ST.SCENE,
+    log:
+        "results/logs/sim/scene.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=2,
+    params:
+        cfg=S_EPISODE_CFG,
+    shell:
+        "python -m coralplan.sim scene --config-json {params.cfg:q} --out {output} > {log} 2>&1"
+
+
+rule sim_manifest:
+    output:
+        ST.MANIFEST,
+    log:
+        "results/logs/sim/manifest.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=2,
+    params:
+        cfg=S_EPISODE_CFG,
+    shell:
+        "python -m coralplan.sim manifest --config-json {params.cfg:q} --out {output} > {log} 2>&1"
+
+
+# One job renders every initial frame (rendering is cheap; the planner then
+# runs batched in one job instead of loading a model per episode).
+rule sim_frames:
+    input:
+        manifest=ST.MANIFEST,
+        scene=ST.SCENE,
+    output:
+        ST.frames(config),
+    log:
+        "results/logs/sim/frames.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=10,
+    params:
+        cfg=S_EPISODE_CFG,
+        out_dir=lambda w, output: os.path.dirname(output[0]),
+    shell:
+        "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.sim frames --config-json {params.cfg:q}"
+        " --manifest {input.manifest} --scene {input.scene} --out-dir {params.out_dir} > {log} 2>&1"
+
+
+rule sim_plans:
+    input:
+        manifest=ST.MANIFEST,
+        frames=ST.frames(config),
+        model=lambda w: ST.planner_model_inputs(config, w.planner),
+    output:
+        "results/sim/{planner}/plans.parquet",
+    log:
+        "results/logs/sim/{planner}/plans.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: THREADS
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    params:
+        cfg=S_EPISODE_CFG,
+        spec=lambda w: json.dumps(ST.planner_spec(config, w.planner), sort_keys=True),
+        frames_dir=lambda w, input: os.path.dirname(input.frames[0]),
+        base=S_PT.base_dir(config),
+        adapters=S_PT.ADAPTERS_DIR,
+    shell:
+        "python -m coralplan.sim plans --config-json {params.cfg:q} --manifest {input.manifest}"
+        " --frames-dir {params.frames_dir} --spec-json {params.spec:q} --base-dir {params.base}"
+        " --adapters-dir {params.adapters} --out {output} > {log} 2>&1"
+
+
+rule sim_episode:
+    input:
+        manifest=ST.MANIFEST,
+        scene=ST.SCENE,
+        plans="results/sim/{planner}/plans.parquet",
+    output:
+        "results/sim/{planner}/episodes/{eid}.parquet",
+    log:
+        "results/logs/sim/{planner}/episodes/{eid}.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        cfg=S_EPISODE_CFG,
+    shell:
+        "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.sim episode --config-json {params.cfg:q}"
+        " --manifest {input.manifest} --scene {input.scene} --plans {input.plans}"
+        " --episode {wildcards.eid} --planner {wildcards.planner} --out {output} > {log} 2>&1"

@@ -1,0 +1,247 @@
+"""Entry points of the sim stage: `python -m coralplan.sim <command> ...`.
+
+Every command takes the resolved config as JSON (`--config-json`, the Snakefile
+passes the validated config) so a job never re-reads config files.
+
+  scene      write the MJCF pool scene
+  manifest   write the episode manifest (+ the list of unlabelled recordings)
+  frames     render the initial on-board frame of every episode (PNG)
+  plans      run one planner on all initial frames + task texts, parse the plans
+  episode    execute one episode and write its frozen log
+  score      score all frozen logs of a planner under one named setting
+  tables     Table II (one planner) or Table III + grids (default planner)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+import time
+from pathlib import Path
+
+log = logging.getLogger("coralplan.sim")
+
+
+def _config(args) -> dict:
+    return json.loads(args.config_json)
+
+
+def _pin(config: dict) -> None:
+    from coralplan.runtime import pin_threads
+
+    pin_threads(int(config.get("threads_per_job", 1)))
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def cmd_scene(args) -> None:
+    from coralplan.io import write_text
+    from coralplan.sim.scene import build_mjcf
+
+    write_text(args.out, build_mjcf(_config(args)["sim"]))
+
+
+def cmd_manifest(args) -> None:
+    from coralplan.io import write_parquet
+    from coralplan.sim.manifest import build_manifest
+
+    df = build_manifest(_config(args)["sim"])
+    write_parquet(args.out, df, metadata={"manifest": {"n": len(df)}})
+    log.info("%d episodes (%d labelled)", len(df), int(df["labelled"].sum()))
+
+
+def cmd_frames(args) -> None:
+    config = _config(args)
+    _pin(config)
+    import cv2
+
+    from coralplan.io import atomic_path, read_parquet
+    from coralplan.sim.episode import PoolSim, initial_frame
+
+    man = read_parquet(args.manifest)
+    pool = PoolSim(config["sim"], Path(args.scene).read_text(encoding="utf-8"))
+    out = Path(args.out_dir)
+    try:
+        for row in man.to_dict("records"):
+            img = initial_frame(pool, row)
+            with atomic_path(out / f"{row['episode_id']}.png", suffix=".png") as tmp:
+                if not cv2.imwrite(str(tmp), img[..., ::-1]):
+                    raise OSError(f"could not write frame of episode {row['episode_id']}")
+    finally:
+        pool.close()
+    log.info("%d initial frames in %s", len(man), out)
+
+
+def read_frame(path: str | Path):
+    import cv2
+
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise FileNotFoundError(f"initial frame {path} is missing or unreadable")
+    return img[..., ::-1].copy()
+
+
+def run_planner(planner, manifest, frames_dir: str | Path):
+    """Predict and parse a plan for every episode; returns the plans DataFrame."""
+    import pandas as pd
+
+    from coralplan.planner.parser import parse_plan
+
+    images = [read_frame(Path(frames_dir) / f"{e}.png") for e in manifest["episode_id"]]
+    texts = list(manifest["task_text"])
+    raw = planner.predict(images, texts)
+    if len(raw) != len(texts):
+        raise ValueError(f"planner returned {len(raw)} answers for {len(texts)} episodes")
+    rows = []
+    for eid, text in zip(manifest["episode_id"], raw, strict=True):
+        p = parse_plan(text)
+        rows.append(
+            dict(episode_id=eid, raw_text=str(text), accepted=bool(p.accepted),
+                 n_fields=int(p.n_fields), primitive=p.primitive, view=p.view,
+                 priority=p.priority, task_type=p.task_type, executable=bool(p.executable))
+        )  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def cmd_plans(args) -> None:
+    config = _config(args)
+    _pin(config)
+    from coralplan.io import read_parquet, write_parquet
+    from coralplan.planner.api import load_planner
+
+    spec = json.loads(args.spec_json)
+    planner = load_planner(spec, args.base_dir, args.adapters_dir)
+    from coralplan.runtime import pin_threads
+
+    pin_threads(int(config.get("threads_per_job", 1)))  # torch may be imported now
+    plans = run_planner(planner, read_parquet(args.manifest), args.frames_dir)
+    write_parquet(args.out, plans, metadata={"planner": spec})
+    log.info("%s: %d plans, %d executable", spec["name"], len(plans), int(plans.executable.sum()))
+
+
+def cmd_episode(args) -> None:
+    config = _config(args)
+    _pin(config)
+    from coralplan.io import read_parquet, write_parquet
+    from coralplan.sim.episode import PoolSim, log_table, plain, run_episode
+
+    man = read_parquet(args.manifest)
+    row = man[man["episode_id"] == args.episode]
+    if row.empty:
+        raise KeyError(f"episode {args.episode!r} not in {args.manifest}")
+    plans = read_parquet(args.plans)
+    plan = plans[plans["episode_id"] == args.episode]
+    if plan.empty:
+        raise KeyError(f"no plan for episode {args.episode!r} in {args.plans}")
+    t0 = time.perf_counter()
+    pool = PoolSim(config["sim"], Path(args.scene).read_text(encoding="utf-8"))
+    try:
+        df, meta = run_episode(
+            pool, plain(row.iloc[0].to_dict()), plain(plan.iloc[0].to_dict()), args.planner
+        )
+    finally:
+        pool.close()
+    write_parquet(args.out, log_table(df), metadata={"episode": meta})
+    log.info(
+        "%s: executed %s, %d frames, %.1f s simulated in %.2f s",
+        args.episode, meta["executed_primitive"], len(df), meta["sim_time_s"],
+        time.perf_counter() - t0,
+    )  # fmt: skip
+
+
+def cmd_score(args) -> None:
+    config = _config(args)
+    _pin(config)
+    from coralplan.io import write_parquet
+    from coralplan.scoring.metrics import Criteria
+    from coralplan.sim import rescore
+
+    episodes = [rescore.load_episode(p) for p in args.logs]
+    labelled, unlabelled = rescore.split_labelled(episodes)
+    crit = Criteria.from_config(config["scoring"], args.setting)
+    scores = rescore.score_all(labelled, crit)
+    write_parquet(
+        args.out, scores, metadata={"scoring": {"setting": args.setting, "n": len(scores)}}
+    )
+    if args.unlabelled_out:
+        prov = rescore.table_provenance(config, source=args.out, note="excluded from all analyses")
+        rescore.write_csv(args.unlabelled_out, rescore.unlabelled_listing(unlabelled), prov)
+    log.info(
+        "%s: %d episodes scored, %d unlabelled excluded", args.setting, len(scores), len(unlabelled)
+    )
+
+
+def cmd_table_exec(args) -> None:
+    config = _config(args)
+    from coralplan.io import read_parquet
+    from coralplan.report.tables import write_table
+    from coralplan.sim import rescore
+
+    scores = read_parquet(args.scores)
+    prov = rescore.table_provenance(config, source=args.scores, planner=args.planner)
+    name = "exec" if not args.suffix else f"exec_{args.planner}"
+    write_table(args.stem, rescore.execution_table(scores, name, args.planner), prov)
+    rescore.write_csv(args.counts, rescore.counts_frame(scores), prov)
+
+
+def cmd_table_sens(args) -> None:
+    config = _config(args)
+    from coralplan.io import read_parquet
+    from coralplan.report.tables import write_table
+    from coralplan.sim import rescore
+
+    settings = config["scoring"]["settings"]
+    # Rows in the order of --scores (config order; the JSON config is key-sorted).
+    per = {Path(p).stem: read_parquet(p) for p in args.scores}
+    unknown = [name for name in per if name not in settings]
+    if unknown:
+        raise KeyError(f"score files {unknown} name no setting of config scoring.settings")
+    prov = rescore.table_provenance(config, source=list(args.scores))
+    write_table(args.stem, rescore.sensitivity_table(per, settings), prov)
+    rescore.write_csv(args.groups, rescore.group_counts_by_setting(per), prov)
+    episodes, _ = rescore.split_labelled(rescore.load_episode(p) for p in args.logs)
+    grid, sweep = rescore.grids(episodes, config["scoring"], config["sim"]["sensitivity"])
+    rescore.write_csv(args.grid, grid, prov)
+    rescore.write_csv(args.sweep, sweep, prov)
+
+
+def main(argv: list[str] | None = None) -> int:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    ap = argparse.ArgumentParser(prog="python -m coralplan.sim")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def add(name, fn, *opts, many=()):
+        p = sub.add_parser(name)
+        p.add_argument("--config-json", required=True)
+        for o in opts:
+            p.add_argument(f"--{o}", required=True)
+        for o in many:
+            p.add_argument(f"--{o}", nargs="+", required=True)
+        p.set_defaults(fn=fn)
+        return p
+
+    add("scene", cmd_scene, "out")
+    add("manifest", cmd_manifest, "out")
+    add("frames", cmd_frames, "manifest", "scene", "out-dir")
+    add(
+        "plans", cmd_plans, "manifest", "frames-dir", "spec-json", "base-dir", "adapters-dir", "out"
+    )
+    add("episode", cmd_episode, "manifest", "scene", "plans", "episode", "planner", "out")
+    p = add("score", cmd_score, "setting", "out", many=("logs",))
+    p.add_argument("--unlabelled-out", default=None)
+    p = add("table-exec", cmd_table_exec, "scores", "planner", "stem", "counts")
+    p.add_argument("--suffix", action="store_true", help="a non-default planner's table")
+    add("table-sens", cmd_table_sens, "stem", "groups", "grid", "sweep", many=("scores", "logs"))
+    args = ap.parse_args(argv)
+    try:
+        args.fn(args)
+    except Exception as exc:  # one clear line in the job log, then the traceback
+        log.error("%s failed: %s", args.command, exc)
+        raise
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,108 @@
+"""Camera geometry and the two target masks of every logged frame.
+
+- Observed mask: MuJoCo's segmentation render, pixels whose geom belongs to the
+  target colony's body (target-instance segmentation; only visible pixels).
+- Reference mask: the registered target geometry (the colony's triangles in its
+  body frame, posed by the target-reference pose) projected with the camera
+  intrinsics and extrinsics through `cv2.projectPoints`, one
+  `cv2.fillConvexPoly` per triangle (a single `fillPoly` over all triangles
+  fills even-odd and leaves holes), clipped to the image by construction.
+  Triangles crossing the near plane are clipped against it first. Projection
+  ignores occlusion, as a reference from registered geometry does.
+
+Intrinsics of a MuJoCo camera: fy = (H/2)/tan(fovy/2), fx = fy, principal point
+at the image centre. In OpenCV's convention pixel centres sit at integer
+coordinates, so the centre is ((W-1)/2, (H-1)/2). MuJoCo camera frame -> OpenCV
+camera frame: R_wc(opencv) = cam_xmat @ diag(1, -1, -1).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+NEAR_M = 0.01
+_SHIFT = 4  # fixed-point bits for sub-pixel polygon vertices
+_LIMIT = 1e5  # clamp far-off projections so fixed-point coordinates cannot overflow
+
+
+def intrinsics_cv(fovy_deg: float, width: int, height: int) -> np.ndarray:
+    fy = (height / 2) / np.tan(np.radians(fovy_deg) / 2)
+    return np.array([[fy, 0, (width - 1) / 2], [0, fy, (height - 1) / 2], [0, 0, 1.0]])
+
+
+def mat_to_quat(r: np.ndarray) -> np.ndarray:
+    """Rotation matrix -> unit quaternion (w, x, y, z) with w >= 0."""
+    import mujoco
+
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.asarray(r, float).ravel())
+    return q if q[0] >= 0 else -q
+
+
+def world_to_camera(points: np.ndarray, cam_pos: np.ndarray, cam_xmat: np.ndarray) -> np.ndarray:
+    """World points (..., 3) -> OpenCV camera frame (x right, y down, z forward)."""
+    r_wc = np.asarray(cam_xmat, float).reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])
+    return (np.asarray(points, float) - cam_pos) @ r_wc
+
+
+def _clip_near(tri: np.ndarray) -> np.ndarray | None:
+    """Sutherland-Hodgman clip of one camera-frame triangle against z = NEAR_M."""
+    out = []
+    for i in range(3):
+        a, b = tri[i], tri[(i + 1) % 3]
+        ina, inb = a[2] > NEAR_M, b[2] > NEAR_M
+        if ina:
+            out.append(a)
+        if ina != inb:
+            t = (NEAR_M - a[2]) / (b[2] - a[2])
+            out.append(a + t * (b - a))
+    return np.array(out) if len(out) >= 3 else None
+
+
+def project_mask(
+    triangles_world: np.ndarray,
+    cam_pos: np.ndarray,
+    cam_xmat: np.ndarray,
+    k: np.ndarray,
+    shape: tuple[int, int],
+) -> np.ndarray:
+    """Projected reference mask (H, W) bool of world-frame triangles (T, 3, 3)."""
+    h, w = shape
+    mask = np.zeros((h, w), np.uint8)
+    cam = world_to_camera(triangles_world, cam_pos, cam_xmat)
+    z = cam[..., 2]
+    front = np.all(z > NEAR_M, axis=1)
+    cross = ~front & np.any(z > NEAR_M, axis=1)
+    polys = [t for t in cam[front]]
+    polys += [p for p in (_clip_near(t) for t in cam[cross]) if p is not None]
+    if not polys:
+        return mask.astype(bool)
+    counts = [len(p) for p in polys]
+    pts = np.concatenate(polys)
+    uv, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), k, None)
+    uv = np.clip(uv.reshape(-1, 2), -_LIMIT, _LIMIT)
+    fixed = np.round(uv * (1 << _SHIFT)).astype(np.int32)
+    # Skip polygons wholly outside the image (most of them at close range).
+    lim = np.array([w, h]) * (1 << _SHIFT)
+    start = 0
+    for n in counts:
+        p = fixed[start : start + n]
+        start += n
+        if (
+            (p[:, 0] < 0).all()
+            or (p[:, 1] < 0).all()
+            or (p[:, 0] >= lim[0]).all()
+            or (p[:, 1] >= lim[1]).all()
+        ):
+            continue
+        cv2.fillConvexPoly(mask, p, 1, lineType=cv2.LINE_8, shift=_SHIFT)
+    return mask.astype(bool)
+
+
+def segmentation_mask(seg: np.ndarray, geom_ids: np.ndarray) -> np.ndarray:
+    """Observed mask from a MuJoCo segmentation render (H, W, 2: object id, type)."""
+    import mujoco
+
+    is_geom = seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+    return is_geom & np.isin(seg[..., 0], geom_ids)

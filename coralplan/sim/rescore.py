@@ -1,0 +1,256 @@
+"""Scoring of the frozen simulated episode logs and Tables II/III.
+
+Reads the logs only (never writes into the episode folders). Each named
+setting of `config.scoring.settings` gives `results/scoring/<cohort>/<setting>.parquet`
+with the contract's columns; thresholds apply by the *executed* primitive and
+results are grouped by the *reference* primitive. Unlabelled recordings are
+excluded from every score and listed.
+
+Episodes are scored with `coralplan.scoring.metrics`. `EpisodeCache` computes
+the per-frame IoUs of an episode once, so that many settings (the grids and the
+orbit sweep) rescore cheaply; `score_cached` equals `metrics.score_episode`
+(tested).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from coralplan import io, vocab
+from coralplan.report import tables
+from coralplan.report.provenance import provenance
+from coralplan.scoring import metrics
+
+SCORE_COLUMNS = [
+    "episode_id", "setting", "reference_primitive", "predicted_primitive", "executed_primitive",
+    "executable", "target", "turbidity", "lighting", "K", "keeping_pass", "coverage_measure",
+    "coverage_pass", "S", "O", "J", "n_frames", "n_scored",
+]  # fmt: skip
+
+
+@dataclass
+class EpisodeCache:
+    meta: dict[str, Any]
+    scored: pd.DataFrame  # evaluated frames (post-transient, valid)
+    ious: np.ndarray
+    n_frames: int
+
+
+def load_episode(path: str | Path) -> EpisodeCache:
+    path = Path(path)
+    meta = io.read_parquet_metadata(path).get("episode")
+    if meta is None:
+        raise ValueError(f"{path}: no 'coralplan.episode' metadata; not an episode log")
+    frames = io.read_parquet(path)
+    scored = metrics.evaluated_frames(frames)
+    return EpisodeCache(meta, scored, metrics.frame_ious(scored), len(frames))
+
+
+def score_cached(ep: EpisodeCache, criteria: metrics.Criteria) -> dict[str, Any]:
+    """`metrics.score_episode` on a cached episode (same rules, IoUs computed once)."""
+    meta = ep.meta
+    executed = meta.get("executed_primitive") if meta.get("executable") else None
+    k = metrics.target_keeping(ep.ious, criteria.iou_threshold) if len(ep.scored) else 0.0
+    keeping = k >= criteria.keeping_threshold
+    cov_pass, measure = metrics.coverage(executed, ep.scored, criteria)
+    out = metrics.episode_outcome(
+        meta["reference_primitive"],
+        meta.get("predicted_primitive"),
+        bool(meta.get("executable")),
+        keeping,
+        cov_pass,
+    )
+    return {
+        "episode_id": meta["episode_id"],
+        "setting": criteria.name,
+        "reference_primitive": meta["reference_primitive"],
+        "predicted_primitive": meta.get("predicted_primitive"),
+        "executed_primitive": executed,
+        "executable": bool(meta.get("executable")),
+        "target": meta.get("target"),
+        "turbidity": meta.get("turbidity"),
+        "lighting": meta.get("lighting"),
+        "K": k,
+        "keeping_pass": bool(keeping),
+        "coverage_measure": measure,
+        "coverage_pass": bool(cov_pass),
+        **out,
+        "n_frames": ep.n_frames,
+        "n_scored": int(len(ep.scored)),
+    }
+
+
+def split_labelled(
+    episodes: Iterable[EpisodeCache],
+) -> tuple[list[EpisodeCache], list[EpisodeCache]]:
+    labelled, unlabelled = [], []
+    for ep in episodes:
+        (labelled if ep.meta.get("labelled", True) else unlabelled).append(ep)
+    return labelled, unlabelled
+
+
+def score_all(episodes: list[EpisodeCache], criteria: metrics.Criteria) -> pd.DataFrame:
+    rows = [score_cached(ep, criteria) for ep in episodes]
+    df = pd.DataFrame(rows, columns=SCORE_COLUMNS)
+    order = {p: i for i, p in enumerate(vocab.PRIMITIVES)}
+    df["_o"] = df["reference_primitive"].map(order)
+    return (
+        df.sort_values(["_o", "episode_id"], kind="stable")
+        .drop(columns="_o")
+        .reset_index(drop=True)
+    )
+
+
+def unlabelled_listing(episodes: list[EpisodeCache]) -> pd.DataFrame:
+    cols = ["episode_id", "target", "turbidity", "lighting", "task_text", "predicted_primitive",
+            "executed_primitive", "executable"]  # fmt: skip
+    return pd.DataFrame([{c: ep.meta.get(c) for c in cols} for ep in episodes], columns=cols)
+
+
+# ----------------------------------------------------------------- tables
+def groups(scores: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
+    out = []
+    for prim in vocab.PRIMITIVES:
+        sel = scores[scores["reference_primitive"] == prim]
+        if len(sel):
+            out.append((vocab.label("primitive", prim).capitalize(), sel))
+    out.append(("Overall", scores))
+    return out
+
+
+def execution_table(scores: pd.DataFrame, name: str = "exec", planner: str = "") -> tables.Table:
+    who = f" Planner: {planner}." if planner else ""
+    t = tables.Table(
+        name=name,
+        caption=(
+            "Simulated outcomes grouped by reference primitive. Observation completion ignores "
+            "selection agreement; Joint requires both. $O\\mid S=1$ is the observation-completion "
+            "rate among episodes with reference-matched selections. Mean $K$ averages "
+            f"episode-level target-keeping scores. All rates are percentages.{who}"
+        ),
+        columns=[
+            "Reference",
+            "Ep.",
+            "Obs. compl.",
+            "Target (mean K)",
+            "Select match",
+            "O|S=1",
+            "Joint success",
+        ],  # fmt: skip
+        colspec="@{}lcccccc@{}",
+        tex_header=[
+            r" & & \multicolumn{2}{c}{Executor only} & \multicolumn{3}{c}{Semantic decomposition} \\",
+            r"\cmidrule(lr){3-4}\cmidrule(lr){5-7}",
+            r"Reference & Ep. & Obs. & Target & Select & $O\mid S=1$ & Joint \\",
+            r" & & compl. & (mean $K$) & match & & success \\",
+        ],
+    )
+    for label, sel in groups(scores):
+        s = metrics.summarise_outcomes(sel)
+        t.add(
+            label,
+            s["n"],
+            tables.fmt_pct(s["O"]),
+            tables.fmt_pct(s["mean_K"]),
+            tables.fmt_pct(s["S"]),
+            tables.fmt_pct(s["O_given_S"]),
+            tables.fmt_pct(s["J"]),
+            bold=(6,),
+        )
+    t.notes = [
+        "Four-way counts (S=1,O=1), (1,0), (0,1), (0,0): "
+        + "; ".join(
+            f"{label} {metrics.summarise_outcomes(sel)['four_way']}"
+            for label, sel in groups(scores)
+        )
+    ]
+    return t
+
+
+def counts_frame(scores: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for label, sel in groups(scores):
+        s = metrics.summarise_outcomes(sel)
+        so, s1, o1, none = s["four_way"]
+        k_pass = int(sel["keeping_pass"].sum())
+        c_pass = int(sel["coverage_pass"].sum())
+        rows.append(dict(group=label, n=s["n"], n_O=s["n_O"], n_S=s["n_S"], n_J=s["n_J"],
+                         S1_O1=so, S1_O0=s1, S0_O1=o1, S0_O0=none, keeping_pass=k_pass,
+                         coverage_pass=c_pass, mean_K=s["mean_K"],
+                         n_non_executable=int((~sel["executable"].astype(bool)).sum())))  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def sensitivity_table(
+    per_setting: Mapping[str, pd.DataFrame], settings: Mapping[str, Any]
+) -> tables.Table:
+    t = tables.Table(
+        name="sensitivity",
+        caption=(
+            "Observation completion under jointly tightened patch and survey criteria on the same "
+            "frozen episodes. Patch standoff remains 0.30 m; $\\epsilon_p$ and $L_s$ are in metres. "
+            "Survey uses strict $>L_s$. The orbit criterion and target keeping remain fixed."
+        ),
+        columns=["Setting", "rho_p", "epsilon_p", "L_s", "Overall O"],
+        colspec="@{}lcccc@{}",
+        tex_header=[r"Setting & $\rho_p$ & $\epsilon_p$ & $L_s$ & Overall $O$ \\"],
+    )
+    for name, scores in per_setting.items():
+        th = settings[name]
+        n, k = len(scores), int(scores["O"].sum())
+        t.add(
+            name,
+            f"{th['patch_min_fraction']:.2f}",
+            f"{th['patch_tolerance_m']:.2f}",
+            f"{th['survey_min_span_m']:.2f}",
+            f"{k}/{n} ({tables.fmt_pct(k / n if n else float('nan'))}%)",
+        )
+    return t
+
+
+def group_counts_by_setting(per_setting: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
+    rows = []
+    for name, scores in per_setting.items():
+        for label, sel in groups(scores):
+            rows.append(dict(setting=name, group=label, n=len(sel), n_O=int(sel["O"].sum())))
+    return pd.DataFrame(rows)
+
+
+def grids(
+    episodes: list[EpisodeCache], scoring_cfg: Mapping[str, Any], sens: Mapping[str, Any]
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per-parameter grids (one parameter varied, the others at the main setting) and
+    the orbit-threshold sweep, as observation-completion counts per reference group."""
+    main = metrics.Criteria.from_config(scoring_cfg)
+    grid_rows, sweep_rows = [], []
+    for param in ("patch_min_fraction", "patch_tolerance_m", "survey_min_span_m"):
+        for value in sens[param]:
+            crit = dataclasses.replace(main, name=f"{param}={value}", **{param: float(value)})
+            scores = score_all(episodes, crit)
+            for label, sel in groups(scores):
+                grid_rows.append(dict(parameter=param, value=float(value), group=label,
+                                      n=len(sel), n_O=int(sel["O"].sum()),
+                                      n_J=int(sel["J"].sum())))  # fmt: skip
+    for value in sens["orbit_min_span_deg"]:
+        crit = dataclasses.replace(main, name=f"orbit={value}", orbit_min_span_deg=float(value))
+        scores = score_all(episodes, crit)
+        for label, sel in groups(scores):
+            sweep_rows.append(dict(orbit_min_span_deg=float(value), group=label, n=len(sel),
+                                   n_O=int(sel["O"].sum()), n_J=int(sel["J"].sum())))  # fmt: skip
+    return pd.DataFrame(grid_rows), pd.DataFrame(sweep_rows)
+
+
+def write_csv(path: str | Path, df: pd.DataFrame, prov: Mapping[str, Any]) -> None:
+    header = "".join(f"# {line}\n" for line in tables._provenance_lines(prov))
+    io.write_text(path, header + df.to_csv(index=False, lineterminator="\n", float_format="%.6g"))
+
+
+def table_provenance(config: Mapping[str, Any], **extra: Any) -> dict[str, Any]:
+    return provenance(config, **extra)

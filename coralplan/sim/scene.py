@@ -1,0 +1,207 @@
+"""The MuJoCo pool scene, generated from `config["sim"]` as readable MJCF.
+
+World frame: x along the pool's length, y across, z up; the floor is z = 0 and
+the pool's centre is the origin. The scene holds
+
+- the pool: a tiled floor plane and four wall boxes (`pool.*`);
+- the four coral targets of `coralplan.sim.corals.POOL_TARGETS`, placed on the
+  floor at the `layout.targets` positions (bodies named by target id, each with
+  a `<id>_ref` site at the target reference point);
+- `rov`: a BlueROV2-like vehicle (`vehicle.*`): one box hull with MuJoCo's
+  ellipsoid fluid model for drag, eight thruster sites driven by `motor`
+  actuators with the configured thrust limits (four vectored horizontal
+  thrusters, four vertical ones, the "heavy" layout), two forward lamps and the
+  forward camera `rov_cam` (field of view and placement from `camera.*`).
+
+Buoyancy is not part of either MuJoCo fluid model; `coralplan.sim.vehicle`
+applies it through `xfrc_applied` every step. Lighting and turbidity change per
+episode without recompiling: `apply_lighting` sets a level of
+`coralplan.sim.optics.LIGHTING` (ambient, headlight, vehicle lamps); the water
+acts on rendered images (`optics.apply_water`). The pool's overhead light is
+fixed (`pool.overhead_light`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from coralplan.sim import corals, optics
+
+WATER_DENSITY = 1000.0  # kg/m^3, fresh-water pool
+WATER_VISCOSITY = 0.0009  # Pa s at about 25 C
+GRAVITY = 9.81
+CAMERA = "rov_cam"
+VEHICLE = "rov"
+LAMPS = ("lamp_port", "lamp_stbd")
+
+
+@dataclass(frozen=True)
+class Thruster:
+    name: str
+    pos: np.ndarray  # body frame, metres
+    axis: np.ndarray  # unit thrust direction, body frame
+
+
+def thrusters(vehicle: dict[str, Any]) -> list[Thruster]:
+    """The eight thrusters of the BlueROV2 heavy layout, scaled to the hull.
+
+    Horizontal thrusters sit near the hull corners at 45 deg (vectored, so any
+    planar force and yaw torque is reachable); vertical ones sit at the corners
+    too, so heave, roll and pitch are all actuated.
+    """
+    lx, ly, _ = (0.5 * s for s in vehicle["size_m"])
+    hx, hy = 0.7 * lx, 0.65 * ly
+    c = np.sqrt(0.5)
+    out = []
+    # Forward-left, forward-right, aft-left, aft-right; directions give +x thrust
+    # for a positive command on all four, with alternating lateral components.
+    for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
+        axis = np.array([c, -sx * sy * c, 0.0])
+        out.append(Thruster(f"thr_h{i}", np.array([sx * hx, sy * hy, 0.0]), axis))
+    for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
+        out.append(
+            Thruster(
+                f"thr_v{i}", np.array([sx * 0.55 * lx, sy * 0.95 * ly, 0.0]), np.array([0, 0, 1.0])
+            )
+        )
+    return out
+
+
+def camera_xyaxes(tilt_deg: float) -> np.ndarray:
+    """MJCF `xyaxes` of a camera looking along body +x, tilted down by `tilt_deg`.
+
+    A MuJoCo camera looks along its -z axis with +y up in the image.
+    """
+    t = np.radians(tilt_deg)
+    return np.array([0.0, -1.0, 0.0, np.sin(t), 0.0, np.cos(t)])
+
+
+def _f(values) -> str:
+    return " ".join(f"{float(v):.6g}" for v in np.atleast_1d(values))
+
+
+def target_bodies(sim: dict[str, Any]) -> dict[str, tuple[corals.Colony, np.ndarray, float]]:
+    """target id -> (colony, floor position (x, y, 0), yaw in radians)."""
+    out = {}
+    for tid, (x, y, yaw_deg) in sim["layout"]["targets"].items():
+        if tid not in corals.POOL_TARGETS:
+            raise KeyError(
+                f"config key 'sim.layout.targets.{tid}': not in corals.POOL_TARGETS "
+                f"({', '.join(corals.POOL_TARGETS)})"
+            )
+        out[tid] = (corals.POOL_TARGETS[tid], np.array([x, y, 0.0]), np.radians(yaw_deg))
+    return out
+
+
+def build_mjcf(sim: dict[str, Any]) -> str:
+    """The pool scene as MJCF text (deterministic in the config)."""
+    pool, veh, cam = sim["pool"], sim["vehicle"], sim["camera"]
+    hl, hw, depth = pool["length_m"] / 2, pool["width_m"] / 2, pool["depth_m"]
+    wt = pool["wall_thickness_m"] / 2
+    size = np.asarray(veh["size_m"]) / 2
+    lo, hi = veh["thrust_limits_n"]
+    bodies = target_bodies(sim)
+
+    assets = [
+        '<texture name="tiles" type="2d" builtin="checker" width="256" height="256" '
+        'rgb1="0.78 0.84 0.86" rgb2="0.66 0.74 0.78" mark="edge" markrgb="0.5 0.56 0.6"/>',
+        '<material name="floor" texture="tiles" texrepeat="20 12" texuniform="false"/>',
+        '<material name="wall" rgba="0.62 0.76 0.82 1"/>',
+        '<material name="hull" rgba="0.12 0.12 0.14 1"/>',
+    ]
+    for tid, (colony, _, _) in bodies.items():
+        assets.append(colony.mjcf_assets(tid))
+
+    walls = []
+    for name, pos, half in (
+        ("wall_xneg", (-hl - wt, 0, depth / 2), (wt, hw + 2 * wt, depth / 2)),
+        ("wall_xpos", (hl + wt, 0, depth / 2), (wt, hw + 2 * wt, depth / 2)),
+        ("wall_yneg", (0, -hw - wt, depth / 2), (hl, wt, depth / 2)),
+        ("wall_ypos", (0, hw + wt, depth / 2), (hl, wt, depth / 2)),
+    ):
+        walls.append(
+            f'<geom name="{name}" type="box" pos="{_f(pos)}" size="{_f(half)}" material="wall"/>'
+        )
+
+    coral_bodies = [
+        colony.mjcf_body(tid, pos=pos, yaw=yaw) for tid, (colony, pos, yaw) in bodies.items()
+    ]
+
+    sites = [
+        f'<site name="{t.name}" pos="{_f(t.pos)}" zaxis="{_f(t.axis)}" size="0.02" group="4"/>'
+        for t in thrusters(veh)
+    ]
+    motors = [
+        f'<motor name="{t.name}" site="{t.name}" gear="0 0 1 0 0 0" ctrllimited="true" '
+        f'ctrlrange="{_f([lo, hi])}"/>'
+        for t in thrusters(veh)
+    ]
+    cam_pos = np.asarray(cam["pos_m"], float)
+    lamp_y = 0.6 * size[1]
+    lamps = [
+        f'<light name="{name}" pos="{_f([cam_pos[0], sy * lamp_y, cam_pos[2] - 0.03])}" '
+        f'dir="{_f([np.cos(np.radians(cam["tilt_deg"])), 0, -np.sin(np.radians(cam["tilt_deg"]))])}"'
+        f' cutoff="{_f(veh["lamp_cutoff_deg"])}" exponent="8" attenuation="1 0 0.3"'
+        f' diffuse="0 0 0" specular="0 0 0" castshadow="false"/>'
+        for name, sy in zip(LAMPS, (1, -1), strict=True)
+    ]
+    start = [0.0, 0.0, 1.0]
+
+    return f"""<mujoco model="coralplan_pool">
+  <!-- Generated by coralplan.sim.scene from config["sim"]; edit the config, not this file. -->
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{_f(sim["timestep_s"])}" density="{_f(WATER_DENSITY)}"
+          viscosity="{_f(WATER_VISCOSITY)}" wind="{_f(veh["current_mps"])}"
+          gravity="0 0 {_f(-GRAVITY)}" integrator="implicitfast"/>
+  <visual>
+    <global offwidth="{cam["width"]}" offheight="{cam["height"]}"/>
+    <headlight ambient="0 0 0" diffuse="0 0 0" specular="0 0 0"/>
+    <quality shadowsize="0"/>
+  </visual>
+  <statistic extent="{_f(2 * hl)}" center="0 0 {_f(depth / 2)}"/>
+  <asset>
+    {chr(10).join("    " + a for a in assets).strip()}
+  </asset>
+  <worldbody>
+    <!-- Pool: floor at z = 0, walls {_f(pool["length_m"])} m x {_f(pool["width_m"])} m, {_f(depth)} m deep. -->
+    <light name="pool_ambient" directional="true" pos="0 0 {_f(depth + 3)}" dir="0.2 0.1 -1"
+           diffuse="{_f([pool["overhead_light"]] * 3)}" specular="0 0 0" castshadow="false"/>
+    <geom name="floor" type="plane" size="{_f([hl, hw, 0.05])}" material="floor"/>
+    {chr(10).join("    " + w for w in walls).strip()}
+    <!-- Coral targets (coralplan.sim.corals.POOL_TARGETS). -->
+    {chr(10).join(coral_bodies)}
+    <!-- BlueROV2-like vehicle: {_f(veh["mass_kg"])} kg box hull, ellipsoid fluid drag. -->
+    <body name="{VEHICLE}" pos="{_f(start)}">
+      <freejoint name="{VEHICLE}_free"/>
+      <geom name="{VEHICLE}_hull" type="box" size="{_f(size)}" mass="{_f(veh["mass_kg"])}"
+            material="hull" fluidshape="ellipsoid" group="1"/>
+      {chr(10).join("      " + s for s in sites).strip()}
+      <camera name="{CAMERA}" pos="{_f(cam_pos)}" xyaxes="{_f(camera_xyaxes(cam["tilt_deg"]))}"
+              fovy="{_f(cam["fovy_deg"])}"/>
+      {chr(10).join("      " + s for s in lamps).strip()}
+    </body>
+  </worldbody>
+  <actuator>
+    {chr(10).join("    " + m for m in motors).strip()}
+  </actuator>
+</mujoco>
+"""
+
+
+def compile_model(sim: dict[str, Any]):
+    import mujoco
+
+    return mujoco.MjModel.from_xml_string(build_mjcf(sim))
+
+
+def lamp_ids(model) -> list[int]:
+    """Light ids of the vehicle lamps (what `optics.apply_lighting` switches)."""
+    return [model.light(name).id for name in LAMPS]
+
+
+def apply_lighting(model, level: str) -> None:
+    """Set one of the three lighting levels of `optics.LIGHTING` (no recompile)."""
+    optics.apply_lighting(model, level, lamp_ids(model))

@@ -1,0 +1,124 @@
+"""File names and target lists of the sim stage (used by workflow/rules/sim.smk
+and workflow/rules/scoring.smk; no `def` in rule files).
+
+Cohorts: the default planner (the first of `sim.planners`) scores into
+`results/scoring/sim/`, every other planner into `results/scoring/sim-<name>/`;
+Table II is `results/tables/execution.*` for the default planner and
+`results/tables/execution_<name>.*` for the others (four-way and pass counts
+beside the scores, `results/scoring/<cohort>/execution_counts.csv`); Table III and the extra
+sensitivity outputs use the default planner.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from coralplan.sim.manifest import episode_ids
+
+SIM_DIR = "results/sim"
+SCORING_DIR = "results/scoring"
+TABLES_DIR = "results/tables"
+SCENE = f"{SIM_DIR}/scene.xml"
+MANIFEST = f"{SIM_DIR}/manifest.parquet"
+FRAMES_DIR = f"{SIM_DIR}/frames"
+
+
+def planners(config: Mapping[str, Any]) -> list[dict[str, Any]]:
+    return list(config["sim"]["planners"])
+
+
+def planner_names(config: Mapping[str, Any]) -> list[str]:
+    names = [p["name"] for p in planners(config)]
+    if len(set(names)) != len(names):
+        raise ValueError(f"config key 'sim.planners': duplicate names {names}")
+    return names
+
+
+def planner_spec(config: Mapping[str, Any], name: str) -> dict[str, Any]:
+    for spec in planners(config):
+        if spec["name"] == name:
+            return spec
+    raise KeyError(f"planner {name!r} is not in config sim.planners")
+
+
+def default_planner(config: Mapping[str, Any]) -> str:
+    return planner_names(config)[0]
+
+
+def cohort(config: Mapping[str, Any], planner: str) -> str:
+    return "sim" if planner == default_planner(config) else f"sim-{planner}"
+
+
+def cohort_planner(config: Mapping[str, Any], name: str) -> str:
+    for p in planner_names(config):
+        if cohort(config, p) == name:
+            return p
+    raise KeyError(f"no sim planner gives scoring cohort {name!r}")
+
+
+def frames(config: Mapping[str, Any]) -> list[str]:
+    return [f"{FRAMES_DIR}/{e}.png" for e in episode_ids(config["sim"])]
+
+
+def plans_file(planner: str) -> str:
+    return f"{SIM_DIR}/{planner}/plans.parquet"
+
+
+def episode_logs(config: Mapping[str, Any], planner: str) -> list[str]:
+    return [f"{SIM_DIR}/{planner}/episodes/{e}.parquet" for e in episode_ids(config["sim"])]
+
+
+def cohort_logs(config: Mapping[str, Any], name: str) -> list[str]:
+    return episode_logs(config, cohort_planner(config, name))
+
+
+def planner_model_inputs(config: Mapping[str, Any], planner: str) -> list[str]:
+    """Files the planner needs before it can predict (none for keyword rules)."""
+    from coralplan.planner import targets as pt
+
+    spec = planner_spec(config, planner)
+    if spec["kind"] == "adapter":
+        adapter = (
+            f"{pt.ADAPTERS_DIR}/{spec['setting']}/seed{spec['seed']}/adapter_model.safetensors"
+        )
+        return [pt.base_dir(config), adapter]
+    if spec["kind"] == "majority":
+        return [f"{pt.ADAPTERS_DIR}/majority/plan.json"]
+    return []
+
+
+def score_file(config: Mapping[str, Any], planner: str, setting: str) -> str:
+    return f"{SCORING_DIR}/{cohort(config, planner)}/{setting}.parquet"
+
+
+def settings(config: Mapping[str, Any]) -> list[str]:
+    return list(config["scoring"]["settings"])
+
+
+def execution_stem(config: Mapping[str, Any], planner: str) -> str:
+    suffix = "" if planner == default_planner(config) else f"_{planner}"
+    return f"{TABLES_DIR}/execution{suffix}"
+
+
+def sensitivity_outputs() -> dict[str, str]:
+    return {
+        "tex": f"{TABLES_DIR}/sensitivity.tex",
+        "md": f"{TABLES_DIR}/sensitivity.md",
+        "csv": f"{TABLES_DIR}/sensitivity.csv",
+        "groups": f"{TABLES_DIR}/sensitivity_groups.csv",
+        "grid": f"{TABLES_DIR}/sensitivity_grids.csv",
+        "sweep": f"{TABLES_DIR}/orbit_threshold_sweep.csv",
+    }
+
+
+def final_targets(config: Mapping[str, Any]) -> list[str]:
+    out = [SCENE, MANIFEST]
+    for p in planner_names(config):
+        stem = execution_stem(config, p)
+        out += [f"{stem}.{ext}" for ext in ("tex", "md", "csv")]
+        out.append(f"{SCORING_DIR}/{cohort(config, p)}/execution_counts.csv")
+        out.append(f"{SCORING_DIR}/{cohort(config, p)}/excluded_unlabelled.csv")
+        out += [score_file(config, p, s) for s in settings(config)]
+    out += list(sensitivity_outputs().values())
+    return out
