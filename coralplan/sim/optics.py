@@ -167,10 +167,17 @@ def _linear_to_srgb(x: np.ndarray) -> np.ndarray:
 _DECODE = _srgb_to_linear(np.arange(256) / 255.0)
 
 
-def apply_water(rgb: np.ndarray, range_m: np.ndarray, water: WaterParams) -> np.ndarray:
+def apply_water(
+    rgb: np.ndarray,
+    range_m: np.ndarray,
+    water: WaterParams,
+    veil_gain: np.ndarray | float | None = None,
+) -> np.ndarray:
     """Apply the underwater image formation model to an HxWx3 uint8 sRGB image.
 
     `range_m` (HxW, metres, +inf allowed) is the range along each pixel's ray.
+    `veil_gain` (optional, broadcastable to HxW) scales B_inf per pixel, e.g.
+    brighter veiling light on rays pointing towards the surface.
     Returns a new HxWx3 uint8 image; zero coefficients return the input
     unchanged (bit for bit).
     """
@@ -192,6 +199,8 @@ def apply_water(rgb: np.ndarray, range_m: np.ndarray, water: WaterParams) -> np.
         direct = np.where(beta_d == 0, 1.0, np.exp(-beta_d * r))
         veil = np.where(beta_b == 0, 0.0, 1 - np.exp(-beta_b * r))
     b_inf = _srgb_to_linear(np.asarray(water.b_inf, float))
+    if veil_gain is not None:
+        veil = veil * np.asarray(veil_gain, float)[..., None]
     out = _DECODE[rgb] * direct + b_inf * veil
     return np.round(_linear_to_srgb(out) * 255).astype(np.uint8)
 
