@@ -31,3 +31,7 @@ sim:
     survey: {length_m: 2.0, speed_mps: 0.5}
   episode: {tail_s: 0.5, idle_s: 3.0}
   unlabelled: {count: 1}
+
+# Hardware CI subset: 1 target x 3 primitives x 1 repetition (short sim episodes above).
+hardware:
+  pairs: {targets: [T1], primitives: [orbit, patch, survey], repetitions: 1}

@@ -91,6 +91,17 @@ sim:
   planners:
     - {name: coralplan_seed42, kind: adapter, setting: full, seed: 42}
 
+# Hardware: the 36 matched simulation-hardware pairs (Table IV). With logs_dir
+# null an emulated pool twin writes the logs; its results are labelled
+# "emulated hardware (pool twin)" everywhere, never as a physical ROV.
+hardware:
+  logs_dir: null # folder of real pool logs (resources/hardware/README.md)
+  planner: null # a sim.planners name; null = the default planner
+  turbidity: clear
+  lighting: ambient
+  pairs: {targets: [T1, T2, T3, T4], primitives: [orbit, patch, survey], repetitions: 3, seed: 7}
+  sync: {tolerance_s: 0.010, max_spread_s: 0.005}
+
 planner:
   # 'tiny' builds a small random-init Qwen2.5-VL (rule planner_base); the paper
   # profile points this at a local Qwen2.5-VL-7B-Instruct folder.

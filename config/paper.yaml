@@ -11,3 +11,9 @@ planner:
   compute: {device: cuda, dtype: bfloat16}
   train: {lr: 0.0001, epochs: 5, batch_size: 8}
   resources: {train_mem_mb: 64000, train_runtime: 720, predict_mem_mb: 32000, predict_runtime: 240}
+
+# Hardware: the paper's 36 pairs (4 targets x 3 primitives x 3 repetitions). Point
+# logs_dir at a folder of real pool logs (resources/hardware/README.md) to use them.
+hardware:
+  logs_dir: null
+  pairs: {targets: [T1, T2, T3, T4], primitives: [orbit, patch, survey], repetitions: 3}

@@ -35,7 +35,7 @@ os.environ["PATH"] = os.pathsep.join(
 )
 
 # Stages whose `coralplan.<stage>.targets.final_targets(config)` feed `rule all`.
-STAGES = ["data", "sim", "planner", "report"]
+STAGES = ["data", "sim", "hardware", "planner", "report"]
 
 
 def all_targets(wildcards):
