@@ -175,7 +175,10 @@ def main(argv: list[str] | None = None) -> None:
     p.set_defaults(func=cmd_confusion)
 
     args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="%(levelname)s %(message)s")
+    logging.basicConfig(
+        level=logging.WARNING, stream=sys.stderr, format="%(levelname)s %(message)s"
+    )
+    log.setLevel(logging.INFO)  # ours only: fontTools logs every PDF font subset at INFO
     pin_threads(args.threads)
     pd.set_option("display.width", 160)
     args.func(args)

@@ -393,12 +393,18 @@ def compare_numbers(published: Mapping[str, Any], inputs: Inputs) -> pd.DataFram
             row["note"] = str(exc)
             rows.append(row)
             continue
+        if not _finite(got.value):
+            row["status"] = UNAVAILABLE
+            row["note"] = "no matching episodes or records in this run"
+            if got.k is not None:
+                row["reproduced_counts"] = f"{got.k}/{got.n}"
+            rows.append(row)
+            continue
         sd = got.sd if "sd" in entry else None
         row["reproduced"] = _printed(got.value, sd, digits)
         if got.k is not None:
             row["reproduced_counts"] = f"{got.k}/{got.n}"
-        if _finite(got.value):
-            row["difference"] = round_half_up(got.value - float(entry["value"]), digits)
+        row["difference"] = round_half_up(got.value - float(entry["value"]), digits)
         row["status"] = MATCH if row["reproduced"] == row["published"] else DIFFERS
         rows.append(row)
     return pd.DataFrame(rows)

@@ -140,11 +140,10 @@ def orbit_sweep(
     fig, ax = plt.subplots(figsize=(3.5, 2.4))
     ax.plot(frames["t"], unwrapped, color=GREY, lw=0.8, alpha=0.5, label="all frames")
     ax.plot(scored["t"], unwrapped.loc[scored.index], color=TEAL, lw=1.4, label="evaluated frames")
-    ax.axhspan(
-        lo, lo + min_span_deg, color=SAND, alpha=0.15, lw=0, label=f"{min_span_deg:g}° criterion"
+    ax.axhspan(lo, hi, color=TEAL, alpha=0.10, lw=0, label="achieved span")
+    ax.axhline(
+        lo + min_span_deg, color=SAND, lw=1.2, label=f"criterion: lowest + {min_span_deg:g}°"
     )
-    for y in (lo, hi):
-        ax.axhline(y, color=TEAL, lw=0.6, ls="--")
     t_end = float(scored["t"].max())
     ax.annotate(
         "",
@@ -152,15 +151,18 @@ def orbit_sweep(
         xytext=(t_end, lo),
         arrowprops={"arrowstyle": "<->", "color": TEAL, "lw": 0.9},
     )
-    verdict = "meets" if passed else f"{min_span_deg - span:.0f}° short of"
+    verdict = "meets" if passed else f"{min_span_deg - span:.1f}° short of"
     ax.text(
         0.02,
         0.97,
-        f"span {span:.0f}° ({verdict} {min_span_deg:g}°)",
+        f"span {span:.1f}° ({verdict} {min_span_deg:g}°)",
         transform=ax.transAxes,
         va="top",
         fontsize=8,
     )
+    top = max(hi, lo + min_span_deg)
+    bottom = float(unwrapped.min())
+    ax.set_ylim(bottom - 0.05 * (top - bottom), top + 0.22 * (top - bottom))  # room for the text
     ax.set_xlabel("time since execution start (s)")
     ax.set_ylabel("target-relative azimuth (°, unwrapped)")
     ax.set_title(
@@ -189,7 +191,7 @@ def kc_counts(scores: pd.DataFrame) -> tuple[int, int, int, int]:
 def kc_panel(sim: pd.DataFrame, hw: pd.DataFrame, hw_label: str) -> Figure:
     """2x2 target-keeping / coverage verdict counts for simulation and hardware."""
     panels = (("simulation", kc_counts(sim), len(sim)), (hw_label, kc_counts(hw), len(hw)))
-    fig, axes = plt.subplots(1, 2, figsize=(6.0, 2.6))
+    fig, axes = plt.subplots(1, 2, figsize=(6.0, 2.8), layout="constrained")
     for ax, (title, counts, n) in zip(axes, panels, strict=True):
         for i, ((cell, meaning, colour), count) in enumerate(zip(KC_CELLS, counts, strict=True)):
             r, c = divmod(i, 2)
@@ -280,7 +282,9 @@ CONDITIONS = ("target", "turbidity", "lighting")
 def completion_by_condition(scores: pd.DataFrame) -> Figure:
     """Observation completion per reference group across targets, turbidity and lighting."""
     _need(scores, ["reference_primitive", "O", *CONDITIONS], "scores")
-    fig, axes = plt.subplots(1, len(CONDITIONS), figsize=(7.0, 2.4), sharey=True)
+    fig, axes = plt.subplots(
+        1, len(CONDITIONS), figsize=(7.0, 2.6), sharey=True, layout="constrained"
+    )
     groups = [p for p in vocab.PRIMITIVES if p in set(scores["reference_primitive"])]
     for ax, cond in zip(axes, CONDITIONS, strict=True):
         levels = sorted(scores[cond].dropna().unique(), key=str)
@@ -324,7 +328,9 @@ def confusion(reference: pd.Series, predicted: pd.Series) -> pd.DataFrame:
 
 def confusion_matrices(panels: Mapping[str, tuple[pd.Series, pd.Series]], model: str) -> Figure:
     """One confusion matrix per split (`panels`: split -> (reference, predicted))."""
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 2.8), squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(3.2 * len(panels), 2.8), squeeze=False, layout="constrained"
+    )
     for ax, (split, (ref, pred)) in zip(axes[0], panels.items(), strict=True):
         table = confusion(ref, pred)
         counts = table.to_numpy()

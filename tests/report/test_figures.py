@@ -41,8 +41,8 @@ def test_orbit_sweep_annotates_span_against_criterion():
     text = _texts(fig)
     # the span is over evaluated frames only (the first five are transient)
     evaluated_span = 140.0 * (len(frames) - 1 - 5) / (len(frames) - 1)
-    assert f"span {evaluated_span:.0f}°" in text
-    assert f"{150 - evaluated_span:.0f}° short of 150°" in text
+    assert f"span {evaluated_span:.1f}°" in text
+    assert f"{150 - evaluated_span:.1f}° short of 150°" in text
     assert "T3-clear-ambient-orbit" in text
 
 
