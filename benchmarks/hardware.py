@@ -1,0 +1,130 @@
+"""Benchmark of the hardware stage (prints figures; not a test).
+
+Target on 2 cores with the default config: the 36 emulated pool-twin logs plus
+their merge in <= 4 min (two jobs at a time, as the workflow runs them).
+
+Measured here, per pair: the twin episode (plant + sensors + log writing), the
+merge (read, time sync, projection of the reference masks, Parquet), frames
+and mocap samples; then the projected stage time ((start-up + mean twin + mean
+merge) x pairs / 2 parallel jobs) and the paired scoring of what was written.
+The planner is the configured one unless `--planner keyword` (no trained
+adapter needed). Timings under CPU contention are meaningless: run it on an
+idle machine.
+
+Usage: `.venv/bin/python benchmarks/hardware.py [--configfile config/ci.yaml]
+[--pairs N] [--planner keyword]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def load_config(extra: str | None, planner: str | None) -> dict:
+    from coralplan.workflow import validate_config
+
+    config = yaml.safe_load((REPO / "config/config.yaml").read_text())
+    if extra:
+        _merge(config, yaml.safe_load(Path(extra).read_text()))
+    if planner == "keyword":
+        config["sim"]["planners"] = [{"name": "keyword", "kind": "keyword"}]
+        config["hardware"]["planner"] = None
+    return validate_config(config)
+
+
+def _merge(a: dict, b: dict) -> None:
+    for key, value in b.items():
+        if isinstance(value, dict) and isinstance(a.get(key), dict):
+            _merge(a[key], value)
+        else:
+            a[key] = value
+
+
+def startup_s() -> float:
+    """Start-up of one `python -m coralplan.hardware` process (imports only)."""
+    t0 = time.perf_counter()
+    cmd = [sys.executable, "-c", "import coralplan.hardware.twin, coralplan.hardware.merge, "
+           "coralplan.sim.episode, mujoco, cv2"]  # fmt: skip
+    subprocess.run(cmd, check=True, cwd=REPO)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--configfile", default=None)
+    ap.add_argument("--pairs", type=int, default=None, help="first N pairs only")
+    ap.add_argument("--planner", choices=["configured", "keyword"], default="configured")
+    args = ap.parse_args()
+    config = load_config(args.configfile, args.planner)
+    os.environ["OMP_NUM_THREADS"] = str(config["threads_per_job"])
+
+    from coralplan.hardware import targets, twin
+    from coralplan.hardware.merge import MergeSettings, merge_folder
+    from coralplan.hardware.paired import score_pairs
+    from coralplan.scoring.metrics import Criteria
+
+    manifest = targets.pair_manifest(config)
+    pair_ids = manifest["pair_id"].tolist()[: args.pairs]
+    dirs = targets.planner_dirs(config)
+    settings = MergeSettings(
+        sync_tolerance_s=config["hardware"]["sync"]["tolerance_s"],
+        max_sync_spread_s=config["hardware"]["sync"]["max_spread_s"],
+        transient_s=twin.transient_s(config),
+    )
+    t_twin, t_merge, frames, samples = [], [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        hw_paths, sim_paths = [], []
+        for pid in pair_ids:
+            folder = tmp / "logs" / f"hw-{pid}"
+            t0 = time.perf_counter()
+            twin.emulate_pair(config, pid, folder, Path(dirs["base"]), Path(dirs["adapters"]))
+            t1 = time.perf_counter()
+            out = tmp / "episodes" / f"hw-{pid}.parquet"
+            report = merge_folder(folder, out, tmp / "merge" / f"{pid}.json", settings)
+            t2 = time.perf_counter()
+            sim_out = tmp / "sim" / f"simhw-{pid}.parquet"
+            twin.simulate_counterpart(
+                config, pid, sim_out, Path(dirs["base"]), Path(dirs["adapters"])
+            )
+            t_twin.append(t1 - t0)
+            t_merge.append(t2 - t1)
+            frames.append(report["n_frames"])
+            n_mocap = sum(1 for _ in open(folder / "mocap.csv", encoding="utf-8")) - 7
+            samples.append(n_mocap)
+            hw_paths.append(out)
+            sim_paths.append(sim_out)
+            print(f"{pid}: twin {t1 - t0:6.2f} s  merge {t2 - t1:5.2f} s  frames "
+                  f"{report['n_frames']:4d} (valid {report['n_valid']})  mocap samples {n_mocap}")  # fmt: skip
+        sub = manifest[manifest["pair_id"].isin(pair_ids)]
+        t0 = time.perf_counter()
+        score_pairs(sub, hw_paths, sim_paths, Criteria.from_config(config["scoring"]))
+        t_score = time.perf_counter() - t0
+    start = startup_s()
+    n_all = len(manifest)
+    per = start + float(np.mean(t_twin)) + start + float(np.mean(t_merge))
+    print(f"pairs measured {len(pair_ids)} of {n_all}; mean frames {np.mean(frames):.0f}, "
+          f"mean mocap samples {np.mean(samples):.0f}")  # fmt: skip
+    print(f"mean twin {np.mean(t_twin):.2f} s, mean merge {np.mean(t_merge):.2f} s, "
+          f"process start-up {start:.2f} s")  # fmt: skip
+    projected = per * n_all / 2
+    print(f"projected: {n_all} twin logs + merges on 2 parallel jobs: {projected / 60:.2f} min "
+          f"(target <= 4 min) {'OK' if projected <= 240 else 'OVER'}")  # fmt: skip
+    print(f"paired scoring of {len(pair_ids)} pairs: {t_score:.2f} s")
+
+
+if __name__ == "__main__":
+    main()
