@@ -538,6 +538,14 @@ def record_for(rec: dict, rng: np.random.Generator, world: World) -> tuple[dict,
     return row, world.render(scene)
 
 
+def record_rng(seed: int, rec: dict) -> np.random.Generator:
+    """The record's own random stream: fixed by the seed and the record's
+    identity, independent of which other records are generated."""
+    index = int(rec["record_id"].rsplit("-", 1)[1])
+    sub = POOL_TARGETS_INDEX.get(rec.get("target"), 0)
+    return np.random.default_rng([seed, _SOURCE_CODE[rec["source"]], sub, index])
+
+
 def write_png(path: Path, rgb: np.ndarray) -> None:
     """PNG with fixed parameters, written under a temporary name then renamed."""
     ok, buf = cv2.imencode(
@@ -569,10 +577,7 @@ def generate(data_cfg: dict, out_dir: Path, limit: int | None = None) -> pd.Data
     with World(seed, int(cfg["image_size"])) as world:
         log.info("compiled the scene world in %.2f s", time.perf_counter() - t0)
         for n, rec in enumerate(planned, 1):
-            index = int(rec["record_id"].rsplit("-", 1)[1])
-            sub = POOL_TARGETS_INDEX.get(rec.get("target"), 0)
-            rng = np.random.default_rng([seed, _SOURCE_CODE[rec["source"]], sub, index])
-            row, img = record_for(rec, rng, world)
+            row, img = record_for(rec, record_rng(seed, rec), world)
             write_png(out_dir / row["image"], img)
             rows.append(row)
             if n % 500 == 0:
