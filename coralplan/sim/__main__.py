@@ -23,16 +23,22 @@ import time
 from pathlib import Path
 
 log = logging.getLogger("coralplan.sim")
+_ARGS = argparse.Namespace(threads=None)
 
 
 def _config(args) -> dict:
     return json.loads(args.config_json)
 
 
+def _threads(config: dict) -> int:
+    """The job's thread budget: --threads (the rule's `threads`), else threads_per_job."""
+    return int(_ARGS.threads or config.get("threads_per_job", 1))
+
+
 def _pin(config: dict) -> None:
     from coralplan.runtime import pin_threads
 
-    pin_threads(int(config.get("threads_per_job", 1)))
+    pin_threads(_threads(config))
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 
@@ -115,7 +121,7 @@ def cmd_plans(args) -> None:
     planner = load_planner(spec, args.base_dir, args.adapters_dir)
     from coralplan.runtime import pin_threads
 
-    pin_threads(int(config.get("threads_per_job", 1)))  # torch may be imported now
+    pin_threads(_threads(config))  # torch may be imported now
     plans = run_planner(planner, read_parquet(args.manifest), args.frames_dir)
     write_parquet(args.out, plans, metadata={"planner": spec})
     log.info("%s: %d plans, %d executable", spec["name"], len(plans), int(plans.executable.sum()))
@@ -215,6 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     def add(name, fn, *opts, many=()):
         p = sub.add_parser(name)
         p.add_argument("--config-json", required=True)
+        p.add_argument("--threads", type=int, default=None, help="thread budget of the job")
         for o in opts:
             p.add_argument(f"--{o}", required=True)
         for o in many:
@@ -235,6 +242,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--suffix", action="store_true", help="a non-default planner's table")
     add("table-sens", cmd_table_sens, "stem", "groups", "grid", "sweep", many=("scores", "logs"))
     args = ap.parse_args(argv)
+    global _ARGS
+    _ARGS = args
     try:
         args.fn(args)
     except Exception as exc:  # one clear line in the job log, then the traceback

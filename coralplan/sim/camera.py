@@ -74,29 +74,24 @@ def project_mask(
     z = cam[..., 2]
     front = np.all(z > NEAR_M, axis=1)
     cross = ~front & np.any(z > NEAR_M, axis=1)
-    polys = [t for t in cam[front]]
-    polys += [p for p in (_clip_near(t) for t in cam[cross]) if p is not None]
-    if not polys:
-        return mask.astype(bool)
-    counts = [len(p) for p in polys]
-    pts = np.concatenate(polys)
-    uv, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), k, None)
-    uv = np.clip(uv.reshape(-1, 2), -_LIMIT, _LIMIT)
-    fixed = np.round(uv * (1 << _SHIFT)).astype(np.int32)
-    # Skip polygons wholly outside the image (most of them at close range).
     lim = np.array([w, h]) * (1 << _SHIFT)
-    start = 0
-    for n in counts:
-        p = fixed[start : start + n]
-        start += n
-        if (
-            (p[:, 0] < 0).all()
-            or (p[:, 1] < 0).all()
-            or (p[:, 0] >= lim[0]).all()
-            or (p[:, 1] >= lim[1]).all()
-        ):
-            continue
-        cv2.fillConvexPoly(mask, p, 1, lineType=cv2.LINE_8, shift=_SHIFT)
+
+    def fixed_point(points: np.ndarray) -> np.ndarray:
+        uv, _ = cv2.projectPoints(points.reshape(-1, 3), np.zeros(3), np.zeros(3), k, None)
+        uv = np.clip(uv.reshape(-1, 2), -_LIMIT, _LIMIT)
+        return np.round(uv * (1 << _SHIFT)).astype(np.int32)
+
+    if front.any():
+        tri = fixed_point(cam[front]).reshape(-1, 3, 2)
+        # Skip triangles wholly outside the image (most of them at close range).
+        lo, hi = tri.min(axis=1), tri.max(axis=1)
+        keep = np.all(hi >= 0, axis=1) & np.all(lo < lim, axis=1)
+        for p in tri[keep]:
+            cv2.fillConvexPoly(mask, p, 1, lineType=cv2.LINE_8, shift=_SHIFT)
+    for t in cam[cross]:
+        poly = _clip_near(t)
+        if poly is not None:
+            cv2.fillConvexPoly(mask, fixed_point(poly), 1, lineType=cv2.LINE_8, shift=_SHIFT)
     return mask.astype(bool)
 
 

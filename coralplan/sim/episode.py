@@ -38,6 +38,7 @@ physics_steps.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -64,6 +65,9 @@ LOG_COLUMNS = [
     "distance_m", "azimuth_deg", "survey_s_m", "mask_h", "mask_w", "obs_rle", "ref_rle",
     "cmd_x", "cmd_y", "cmd_z", "veh_x", "veh_y", "veh_z", "veh_yaw_deg", "phase",
 ]  # fmt: skip
+
+# Headless rendering unless the caller chose a backend (read when mujoco is imported).
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 META_KEYS = [
     "episode_id", "platform", "planner", "target", "turbidity", "lighting",

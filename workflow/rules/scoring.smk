@@ -52,7 +52,7 @@ rule scoring_sim:
     params:
         cfg=SC_CFG,
     shell:
-        "python -m coralplan.sim score --config-json {params.cfg:q} --setting {wildcards.setting}"
+        "python -m coralplan.sim score --threads {threads} --config-json {params.cfg:q} --setting {wildcards.setting}"
         " --out {output.scores} --logs {input.logs} > {log} 2>&1"
 
 
@@ -76,7 +76,7 @@ rule scoring_sim_unlabelled:
             os.path.dirname(output[0]), ".unlabelled_check.parquet"
         ),
     shell:
-        "python -m coralplan.sim score --config-json {params.cfg:q} --setting {params.main}"
+        "python -m coralplan.sim score --threads {threads} --config-json {params.cfg:q} --setting {params.main}"
         " --out {params.scratch} --unlabelled-out {output} --logs {input.logs} > {log} 2>&1"
         " && rm -f {params.scratch}"
 
@@ -100,7 +100,7 @@ rule scoring_sim_table_exec:
         planner=SC_DEFAULT,
         stem=lambda w, output: os.path.splitext(output.tables[0])[0],
     shell:
-        "python -m coralplan.sim table-exec --config-json {params.cfg:q} --scores {input.scores}"
+        "python -m coralplan.sim table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores}"
         " --planner {params.planner} --stem {params.stem} --counts {output.counts}"
         " > {log} 2>&1"
 
@@ -126,7 +126,7 @@ rule scoring_sim_table_exec_planner:
         cfg=SC_CFG,
         stem=lambda w, output: os.path.splitext(output.tables[0])[0],
     shell:
-        "python -m coralplan.sim table-exec --config-json {params.cfg:q} --scores {input.scores}"
+        "python -m coralplan.sim table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores}"
         " --planner {wildcards.planner} --stem {params.stem} --counts {output.counts}"
         " --suffix > {log} 2>&1"
 
@@ -149,6 +149,6 @@ rule scoring_sim_table_sensitivity:
         cfg=SC_SENS_CFG,
         stem=lambda w, output: os.path.splitext(output.tex)[0],
     shell:
-        "python -m coralplan.sim table-sens --config-json {params.cfg:q} --stem {params.stem}"
+        "python -m coralplan.sim table-sens --threads {threads} --config-json {params.cfg:q} --stem {params.stem}"
         " --groups {output.groups} --grid {output.grid} --sweep {output.sweep}"
         " --scores {input.scores} --logs {input.logs} > {log} 2>&1"

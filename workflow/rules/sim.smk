@@ -73,7 +73,7 @@ rule sim_frames:
         cfg=S_EPISODE_CFG,
         out_dir=lambda w, output: os.path.dirname(output[0]),
     shell:
-        "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.sim frames --config-json {params.cfg:q}"
+        "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.sim frames --threads {threads} --config-json {params.cfg:q}"
         " --manifest {input.manifest} --scene {input.scene} --out-dir {params.out_dir} > {log} 2>&1"
 
 
@@ -99,7 +99,7 @@ rule sim_plans:
         base=S_PT.base_dir(config),
         adapters=S_PT.ADAPTERS_DIR,
     shell:
-        "python -m coralplan.sim plans --config-json {params.cfg:q} --manifest {input.manifest}"
+        "python -m coralplan.sim plans --threads {threads} --config-json {params.cfg:q} --manifest {input.manifest}"
         " --frames-dir {params.frames_dir} --spec-json {params.spec:q} --base-dir {params.base}"
         " --adapters-dir {params.adapters} --out {output} > {log} 2>&1"
 
@@ -122,6 +122,6 @@ rule sim_episode:
     params:
         cfg=S_EPISODE_CFG,
     shell:
-        "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.sim episode --config-json {params.cfg:q}"
+        "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.sim episode --threads {threads} --config-json {params.cfg:q}"
         " --manifest {input.manifest} --scene {input.scene} --plans {input.plans}"
         " --episode {wildcards.eid} --planner {wildcards.planner} --out {output} > {log} 2>&1"

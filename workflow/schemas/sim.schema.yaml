@@ -39,11 +39,11 @@ properties:
     description: BlueROV2-like vehicle
     properties:
       mass_kg: {type: number, exclusiveMinimum: 0, default: 11.0, description: dry mass (BlueROV2 heavy about 11-11.5 kg)}
-      size_m: {$ref: "#/definitions/vec3", default: [0.46, 0.34, 0.25], description: hull box length, width, height (m); also the drag ellipsoid}
-      buoyancy_ratio: {type: number, exclusiveMinimum: 0, default: 1.01, description: buoyant force / weight (near neutral, slightly positive as trimmed ROVs are)}
+      size_m: {$ref: "#/definitions/vec3", default: [0.46, 0.34, 0.25], description: "hull box length, width, height (m); also the drag ellipsoid"}
+      buoyancy_ratio: {type: number, exclusiveMinimum: 0, default: 1.01, description: "buoyant force / weight (near neutral; slightly positive, as trimmed ROVs are)"}
       cob_above_com_m: {type: number, minimum: 0, default: 0.02, description: centre of buoyancy above the centre of mass (restoring roll/pitch)}
       thrust_limits_n: {type: array, items: {type: number}, minItems: 2, maxItems: 2, default: [-28.0, 36.0], description: "per-thruster [reverse, forward] thrust limits (N; T200 at 12 V: about 2.9 / 3.7 kgf)"}
-      current_mps: {$ref: "#/definitions/vec3", default: [0.0, 0.0, 0.0], description: uniform water current (MuJoCo opt.wind, m/s)}
+      current_mps: {$ref: "#/definitions/vec3", default: [0.0, 0.0, 0.0], description: "uniform water current (MuJoCo opt.wind), m/s"}
       lamp_cutoff_deg: {type: number, exclusiveMinimum: 0, maximum: 90, default: 40.0, description: half-angle of the two forward lamps}
   camera:
     type: object
@@ -55,7 +55,7 @@ properties:
       height: {type: integer, minimum: 16, default: 120, description: image height (px)}
       fovy_deg: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 180, default: 64.0, description: vertical field of view (80 deg horizontal at 4:3)}
       rate_hz: {type: number, exclusiveMinimum: 0, default: 5.0, description: logged frame rate (Hz)}
-      pos_m: {$ref: "#/definitions/vec3", default: [0.235, 0.0, 0.0], description: optical centre in the vehicle body frame (m), at the hull's front face}
+      pos_m: {$ref: "#/definitions/vec3", default: [0.235, 0.0, 0.0], description: "optical centre in the vehicle body frame (m): at the hull's front face"}
       tilt_deg: {type: number, minimum: -90, maximum: 90, default: 20.0, description: downward tilt of the optical axis (deg)}
   turbidity: {$ref: "#/definitions/names", default: [clear, low, medium, high], description: turbidity levels of the suite (names of optics.TURBIDITY)}
   lighting: {$ref: "#/definitions/names", default: [ambient, headlight, lamps], description: lighting levels of the suite (names of optics.LIGHTING)}
@@ -113,7 +113,7 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      start_standoff_m: {type: number, exclusiveMinimum: 0, default: 1.0, description: camera-to-target distance of the start pose, which faces the target from the pool centre's side}
+      start_standoff_m: {type: number, exclusiveMinimum: 0, default: 1.0, description: "camera-to-target distance of the start pose (m); the start pose faces the target from the pool centre's side"}
       start_jitter_m: {type: number, minimum: 0, default: 0.05, description: s.d. of the seeded start-position perturbation (m)}
       start_jitter_deg: {type: number, minimum: 0, default: 5.0, description: s.d. of the seeded start-azimuth perturbation (deg)}
       idle_s: {type: number, exclusiveMinimum: 0, default: 8.0, description: station-keeping at the start pose logged for a non-executable plan (s)}
@@ -138,7 +138,7 @@ properties:
       properties:
         name: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: folder name under results/sim/}
         kind: {type: string, enum: [adapter, keyword, majority], description: planner kind (coralplan.planner.api.load_planner)}
-        setting: {type: [string, "null"], default: null, description: adapter setting (full, image_only, instruction_only, ...)}
+        setting: {type: [string, "null"], default: null, description: "adapter setting (full, image_only, instruction_only, ...)"}
         seed: {type: [integer, "null"], default: null, description: adapter training seed}
   sensitivity:
     type: object
