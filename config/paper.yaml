@@ -17,3 +17,9 @@ planner:
 hardware:
   logs_dir: null
   pairs: {targets: [T1, T2, T3, T4], primitives: [orbit, patch, survey], repetitions: 3}
+
+# Simulation: the full 144-episode suite as the default, with a larger camera
+# (rendering dominates episode cost; the planner sees the same frame size as
+# the default unless planner images are resized by the planner stage).
+sim:
+  camera: {width: 320, height: 240, rate_hz: 10.0}
