@@ -294,7 +294,7 @@ def merge_report_table(reports: list[dict], unlabelled: list[str], hw_label: str
     table = Table(
         name="merge_report",
         caption=(
-            f"Hardware log merge ({hw_label.lower()}): frames excluded from N per recording "
+            f"Hardware log merge ({hw_label}): frames excluded from N per recording "
             "and why; unlabelled recordings are excluded from all paired analyses."
         ),
         columns=[
@@ -313,3 +313,23 @@ def merge_report_table(reports: list[dict], unlabelled: list[str], hw_label: str
     for eid in sorted(unlabelled):
         table.add(eid, "excluded: unlabelled recording", *["--"] * (len(table.columns) - 2))
     return table
+
+
+def start_camera_in_target_frame(log: HardwareLog, settings: MergeSettings) -> np.ndarray:
+    """Camera optical centre at execution start, in the target-reference frame.
+
+    What a simulated counterpart of a real recording starts from: the same
+    target-relative initial layout, whatever the pool's own mocap frame.
+    """
+    clock = clock_offset(log, settings)
+    t0 = np.array([float(log.episode["execution_start_vehicle_s"]) + clock["offset_s"]])
+    up = log.episode.get("mocap_up_axis", "y")
+    vi, _ = _asof(t0, log.vehicle, settings.sync_tolerance_s)
+    ti, _ = _asof(t0, log.target, settings.sync_tolerance_s)
+    if vi[0] < 0 or ti[0] < 0:
+        raise MergeError(f"{log.folder}/mocap.csv: no vehicle/target pose at execution start")
+    v_pos, v_rot = mocap_to_world(log.vehicle.pos[vi], log.vehicle.quat_xyzw[vi], up)
+    g_pos, g_rot = mocap_to_world(log.target.pos[ti], log.target.quat_xyzw[ti], up)
+    cam, _ = camera_pose(v_pos, v_rot, log.calibration)
+    ref = g_pos[0] + g_rot[0] @ log.geometry.reference_point
+    return g_rot[0].T @ (cam[0] - ref)

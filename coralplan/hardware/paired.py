@@ -144,7 +144,7 @@ def paired_table(scores: pd.DataFrame, hw_label: str) -> T.Table:
         name="paired",
         caption=(
             f"Selection and observation outcomes in {n} matched simulation--hardware pairs "
-            f"(hardware: {hw_label.lower()}). Rates are percentages with counts in parentheses. "
+            f"(hardware: {hw_label}). Rates are percentages with counts in parentheses. "
             "Agreement denotes matching binary verdicts for the indicated metric. Coverage is "
             "scored for the primitive executed on each platform; joint success requires both "
             "reference-matched selection and observation completion."
@@ -199,7 +199,7 @@ def agreement_table(scores: pd.DataFrame, hw_label: str) -> T.Table:
     n = len(scores)
     table = T.Table(
         name="paired_agreement",
-        caption=f"Simulation versus {hw_label.lower()} agreement over {n} pairs.",
+        caption=f"Simulation versus {hw_label} agreement over {n} pairs.",
         columns=["Measure", "Value", "Detail"],
         notes=(MMRV_TIES, "Correlations and MMRV use per-target rates (one value per target)."),
     )

@@ -60,6 +60,16 @@ def log_folder_input(config: Mapping[str, Any]):
     return lambda wildcards: log_folder(config, wildcards.hw_id)
 
 
+def real_log_input(config: Mapping[str, Any]):
+    """Snakemake input function of a counterpart: its recording's folder (real logs only)."""
+    if not uses_real_logs(config):
+        return []
+    by_pair = dict(
+        zip(*[pair_manifest(config)[c] for c in ("pair_id", "hw_episode_id")], strict=True)
+    )
+    return lambda wildcards: log_folder(config, by_pair[wildcards.pair_id])
+
+
 def episode_paths(config: Mapping[str, Any]) -> dict[str, list[str]]:
     return {
         "hw": [f"{HW_DIR}/episodes/{e}.parquet" for e in hw_episode_ids(config)],

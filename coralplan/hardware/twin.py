@@ -31,6 +31,7 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+import zlib
 from collections import deque
 from collections.abc import Mapping
 from pathlib import Path
@@ -67,6 +68,9 @@ def pair_row(config: Mapping[str, Any], pair_id: str) -> dict[str, Any]:
 def episode_row(config: Mapping[str, Any], pair: Mapping[str, Any], episode_id: str) -> dict:
     """The sim-episode manifest row of one side of a pair (clear water, pool lighting)."""
     hw = config["hardware"]
+    seed = pair.get("seed")
+    if seed is None or seed != seed:  # real logs carry no seed: derive one from the pair id
+        seed = zlib.crc32(str(pair["pair_id"]).encode())
     return {
         "episode_id": episode_id,
         "target": pair["target"],
@@ -75,7 +79,7 @@ def episode_row(config: Mapping[str, Any], pair: Mapping[str, Any], episode_id: 
         "reference_primitive": pair["reference_primitive"],
         "task_text": pair["task_text"],
         "labelled": True,
-        "seed": int(pair["seed"]),
+        "seed": int(seed),
     }
 
 
@@ -108,6 +112,22 @@ def simulate_counterpart(
     row = episode_row(config, pair, pair["sim_episode_id"])
     name, planner = _load_planner(config, base_dir, adapters_dir)
     pool = sim_episode.PoolSim(config["sim"])
+    if hwt.uses_real_logs(config):
+        # Same initial layout as the recording: its measured target-relative start.
+        from coralplan.hardware.logformat import read_log
+        from coralplan.hardware.merge import MergeSettings, start_camera_in_target_frame
+
+        sync = config["hardware"]["sync"]
+        settings = MergeSettings(
+            sync_tolerance_s=sync["tolerance_s"],
+            transient_s=transient_s(config),
+            max_sync_spread_s=sync["max_spread_s"],
+        )
+        rel = start_camera_in_target_frame(
+            read_log(hwt.log_folder(config, pair["hw_episode_id"])), settings
+        )
+        pose = pool.targets[row["target"]].pose
+        pool.start_camera = lambda target, seed: pose.to_world(rel)  # noqa: ARG005
     try:
         plan = _plan(planner, sim_episode.initial_frame(pool, row), row["task_text"])
         df, meta = sim_episode.run_episode(pool, row, plan, name)

@@ -58,3 +58,23 @@ def test_perturbations_are_seeded_and_independent(config):
     assert a == twin.draw_perturbation(tw, 1)
     assert a["mass_factor"] != b["mass_factor"]
     assert tw["latency_s"][0] <= a["latency_s"] <= tw["latency_s"][1]
+
+
+def test_counterpart_of_a_real_recording_starts_from_its_measured_layout(config, tmp_path):
+    from coralplan.hardware.merge import start_camera_in_target_frame
+    from coralplan.io import read_parquet, read_parquet_metadata
+
+    from .conftest import make_log
+
+    folder = make_log(tmp_path / "logs", "hw-P001")
+    log = lf.read_log(folder)
+    rel = start_camera_in_target_frame(log, MergeSettings())
+    np.testing.assert_allclose(rel, [-1.0, 0.0, 0.0], atol=1e-9)  # 1 m in front of the target
+    real = {**config, "hardware": {**config["hardware"], "logs_dir": str(tmp_path / "logs")}}
+    out = tmp_path / "simhw-P001.parquet"
+    twin.simulate_counterpart(real, "P001", out, tmp_path, tmp_path)
+    meta = read_parquet_metadata(out)["episode"]
+    assert meta["platform"] == "sim" and meta["layout_id"] == "L-T1-r1"
+    assert meta["task_text"] == log.manifest["task_text"]
+    first = read_parquet(out).iloc[0]
+    assert first["distance_m"] == pytest.approx(1.0, abs=0.05)

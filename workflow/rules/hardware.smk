@@ -83,6 +83,8 @@ rule hardware_merge:
 rule hardware_simulate:
     input:
         planner=hwt.planner_files(config),
+        # Real recordings fix the counterpart's start pose (target-relative).
+        log=hwt.real_log_input(config),
     output:
         "results/hardware/sim/episodes/simhw-{pair_id}.parquet",
     log:
