@@ -92,7 +92,8 @@ def cmd_kc(args: argparse.Namespace) -> None:
 def cmd_sensitivity(args: argparse.Namespace) -> None:
     config = json.loads(args.config_json)
     scores = dict(_key_path(item) for item in args.scores)
-    frames = {s: read_parquet(scores[s]) for s in config["scoring"]["settings"]}
+    order = compare.settings_by_tightness(config["scoring"]["settings"])
+    frames = {s: read_parquet(scores[s]) for s in order}
     fig = figures.sensitivity(frames, config["scoring"]["settings"])
     figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
 

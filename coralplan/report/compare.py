@@ -472,8 +472,25 @@ def _claim_oj_gap(inputs: Inputs) -> tuple[str, str]:
     return (SUPPORTED if ok else NOT_SUPPORTED), "; ".join(parts)
 
 
+def settings_by_tightness(settings: Mapping[str, Mapping[str, float]]) -> list[str]:
+    """Setting names from the loosest to the tightest patch/survey criteria.
+
+    The config reaches jobs as sorted JSON, so its key order is alphabetical;
+    the paper's order (Main, Mild, Medium, Strict) is the order of tightness.
+    """
+    return sorted(
+        settings,
+        key=lambda name: (
+            settings[name]["patch_min_fraction"],
+            -settings[name]["patch_tolerance_m"],
+            settings[name]["survey_min_span_m"],
+            name,
+        ),
+    )
+
+
 def _claim_sensitivity(inputs: Inputs) -> tuple[str, str]:
-    settings = list(inputs.config["scoring"]["settings"])
+    settings = settings_by_tightness(inputs.config["scoring"]["settings"])
     overall, orbit = [], []
     for s in settings:
         f = inputs.cohort("factorial", s)
@@ -766,6 +783,7 @@ __all__ = [
     "load_inputs",
     "measure",
     "planner_summary",
+    "settings_by_tightness",
     "split_paired",
     "split_paired",
     "write_comparison",

@@ -269,3 +269,26 @@ def test_targets_follow_the_enabled_stages(config):
         if "/splits/" not in path:
             assert path in args
     assert "--planner" not in args
+
+
+def test_settings_order_is_by_tightness_not_by_name(config):
+    settings = json.loads(json.dumps(config["scoring"]["settings"], sort_keys=True))
+    assert list(settings) == ["Main", "Medium", "Mild", "Strict"]
+    assert compare.settings_by_tightness(settings) == ["Main", "Mild", "Medium", "Strict"]
+
+
+def test_sensitivity_claim(config):
+    cfg = json.loads(json.dumps(config, sort_keys=True))
+    inputs = compare.Inputs(config=cfg)
+    counts = {"Main": (48, 48), "Mild": (44, 43), "Medium": (39, 36), "Strict": (22, 24)}
+    for setting, (patch, survey) in counts.items():
+        groups = {"orbit": (20, 14, 5, 9), "patch": (patch, 48 - patch, 0, 0),
+                  "survey": (survey, 48 - survey, 0, 0)}  # fmt: skip
+        inputs.scores[("factorial", setting)] = factorial(groups)
+    status, evidence = compare.CLAIM_CHECKS["sensitivity_monotone"](inputs)
+    assert status == compare.SUPPORTED, evidence
+    assert evidence.index("Mild") < evidence.index("Medium")
+    inputs.scores[("factorial", "Mild")] = factorial(
+        {"orbit": (20, 14, 5, 9), "patch": (48, 0, 0, 0), "survey": (48, 0, 0, 0)}
+    ).assign(O=1)
+    assert compare.CLAIM_CHECKS["sensitivity_monotone"](inputs)[0] == compare.NOT_SUPPORTED
