@@ -22,8 +22,11 @@ from `hardware.twin`:
 
 It writes exactly the documented log format (resources/hardware/README.md); the
 merge then reads it like a real log. Its results are labelled "emulated
-hardware (pool twin)" everywhere. Simplification (stated, not hidden): the
-controller's feedback is the true vehicle state, not the streamed mocap pose.
+hardware (pool twin)" everywhere. The controller's position and velocity
+feedback is the streamed mocap (noisy samples held between captures, velocity
+from their filtered differences); attitude and body rates come from the
+vehicle's IMU (true state). Simplification (stated, not hidden): occlusion
+bursts are applied to the exported log only, not to the stream.
 """
 
 from __future__ import annotations
@@ -48,6 +51,7 @@ from coralplan.hardware.projection import mat_to_quat_wxyz, world_to_mocap
 from coralplan.io import write_parquet
 from coralplan.scoring.geometry import quat_to_mat
 
+VELOCITY_FILTER = 0.2  # EMA weight of a new mocap velocity difference (100 Hz: ~45 ms)
 SYNC_STROBES_S = (0.1, 1.1, 2.1)  # sim times of the strobe flashes seen on both clocks
 SYNC_STAMP_SD_S = 0.0003  # timestamp noise of one strobe on either clock
 
@@ -198,6 +202,29 @@ def _noisy_poses(pos, rot, twin, rng):
     return pos, rot @ Rotation.from_rotvec(rv).as_matrix()
 
 
+def _mocap_fed_vehicle(base):
+    """The nominal vehicle, whose position/velocity feedback is the mocap stream."""
+
+    class MocapFed(base):
+        _meas = None  # (t, position, filtered velocity) of the latest mocap sample
+
+        def measure(self, t: float, pos: np.ndarray) -> None:
+            if self._meas is None:
+                self._meas = (t, pos, np.zeros(3))
+                return
+            t0, p0, v0 = self._meas
+            v = v0 + VELOCITY_FILTER * ((pos - p0) / (t - t0) - v0)
+            self._meas = (t, pos, v)
+
+        def state(self, data):
+            pos, rot, vel, omega = super().state(data)
+            if self._meas is not None:
+                pos, vel = self._meas[1], self._meas[2]
+            return pos, rot, vel, omega
+
+    return MocapFed
+
+
 def emulate_pair(
     config: Mapping[str, Any], pair_id: str, out: Path, base_dir: Path, adapters_dir: Path
 ) -> None:
@@ -223,7 +250,7 @@ def emulate_pair(
     plant["vehicle"]["current_mps"] = pert["current_mps"]
     pool = E.PoolSim(plant)
     pool.model.opt.density *= pert["drag_factor"]
-    nominal = Vehicle(scene.compile_model(sim), sim["vehicle"])
+    nominal = _mocap_fed_vehicle(Vehicle)(scene.compile_model(sim), sim["vehicle"])
     tid = row["target"]
     info = pool.targets[tid]
     shape = pool.shape
@@ -269,7 +296,7 @@ def emulate_pair(
         delay = deque([np.zeros(len(nominal.actuators))] * int(round(pert["latency_s"] / dt_ctrl)))
         m, d = pool.model, pool.data
         q_adr = nominal.qpos
-        mocap_t, veh_pos, veh_q, frames, masks = [], [], [], [], []
+        mocap_t, veh_pos, veh_rot, frames, masks = [], [], [], [], []
         step = 0
         for k in range(len(t_ref)):
             t = float(t_ref[k])
@@ -284,9 +311,13 @@ def emulate_pair(
             d.ctrl[nominal.actuators] = np.clip(delay.popleft() * gains, lo, hi)
             for _ in range(nsub):
                 if step % mocap_every == 0:
+                    p_true = np.array(d.qpos[q_adr : q_adr + 3])
+                    r_true = quat_to_mat(np.array(d.qpos[q_adr + 3 : q_adr + 7]))
+                    p_meas, r_meas = _noisy_poses(p_true[None], r_true[None], twin, rng)
+                    nominal.measure(step * dt_phys, p_meas[0])
                     mocap_t.append(step * dt_phys)
-                    veh_pos.append(np.array(d.qpos[q_adr : q_adr + 3]))
-                    veh_q.append(np.array(d.qpos[q_adr + 3 : q_adr + 7]))
+                    veh_pos.append(p_meas[0])
+                    veh_rot.append(r_meas[0])
                 nominal.apply_buoyancy(d)
                 mujoco.mj_step(m, d)
                 step += 1
@@ -301,7 +332,7 @@ def emulate_pair(
     boot = take - offset  # t_vehicle = t_sim + boot, t_mocap = t_sim + take
     mt = np.asarray(mocap_t)
     n = len(mt)
-    vpos, vrot = _noisy_poses(np.asarray(veh_pos), quat_to_mat(np.asarray(veh_q)), twin, rng)
+    vpos, vrot = np.asarray(veh_pos), np.asarray(veh_rot)  # noisy when streamed
     # The target's rigid-body pivot is its body origin (geometry is in that frame).
     gpos, grot = _noisy_poses(
         np.repeat(tgt_body_pos[None], n, 0), np.repeat(info.pose.rot[None], n, 0), twin, rng
