@@ -6,14 +6,14 @@ An instruction is assembled as
 
 CORE is drawn from one of three tiers for the record's reference primitive:
 
-    explicit   (p = 0.30) names the behaviour ("orbit the colony", "run a
+    explicit   (p = 0.25) names the behaviour ("orbit the colony", "run a
                transect along the reef", "hover directly above ...");
-    implicit   (p = 0.50) only implies it ("inspect the colony from multiple
+    implicit   (p = 0.45) only implies it ("inspect the colony from multiple
                sides", "get a close look at the white patch", "map this reef
                section"); a few implicit phrases are shared by two primitives
                ("document the colony thoroughly": orbit or top-view), so even
                these do not always decide the primitive;
-    ambiguous  (p = 0.20) the same generic phrases for every primitive
+    ambiguous  (p = 0.30) the same generic phrases for every primitive
                ("inspect this coral", "take a look at the colony").
 
 Noun phrases name the target generically, by growth form or by health
@@ -40,7 +40,7 @@ import numpy as np
 
 from coralplan import vocab
 
-TIER_PROBS = {"explicit": 0.30, "implicit": 0.50, "ambiguous": 0.20}
+TIER_PROBS = {"explicit": 0.25, "implicit": 0.45, "ambiguous": 0.30}
 SLOT_NOISE = 0.10
 PURPOSE_PROB = 0.35
 PRIORITY_CUE_PROB = 0.45
@@ -88,6 +88,7 @@ _IMPLICIT = {
         "collect views all the way round {target}",
         "document {target} thoroughly",
         "check the condition of {target} in detail",
+        "get a good look around {target}",
     ],
     "patch": [
         "get a close look at {lesion}",
@@ -97,6 +98,7 @@ _IMPLICIT = {
         "examine the surface of {target} up close",
         "check the condition of {target} in detail",
         "assess the damage around here",
+        "check {lesion} on {target}",
     ],
     "survey": [
         "map {area}",
@@ -106,6 +108,7 @@ _IMPLICIT = {
         "scan {area} for damaged corals",
         "assess the damage around here",
         "get an overview of {area}",
+        "get a good look around {target}",
     ],
     "top_view": [
         "check the upper surface of {target}",
@@ -115,6 +118,7 @@ _IMPLICIT = {
         "look at the top of {target}",
         "document {target} thoroughly",
         "get an overview of {target}",
+        "check {lesion} on {target}",
     ],
 }
 
