@@ -143,8 +143,8 @@ def paired_table(scores: pd.DataFrame, hw_label: str) -> T.Table:
     table = T.Table(
         name="paired",
         caption=(
-            f"Selection and observation outcomes in {n} matched simulation--hardware pairs "
-            f"(hardware: {hw_label}). Rates are percentages with counts in parentheses. "
+            f"Selection and observation outcomes in {n} matched simulation--hardware pairs; "
+            f"hardware column: {hw_label}. Rates are percentages with counts in parentheses. "
             "Agreement denotes matching binary verdicts for the indicated metric. Coverage is "
             "scored for the primitive executed on each platform; joint success requires both "
             "reference-matched selection and observation completion."
@@ -165,7 +165,7 @@ def paired_table(scores: pd.DataFrame, hw_label: str) -> T.Table:
         table.add(label, T.fmt_count(int(s.sum()), n), T.fmt_count(int(h.sum()), n),
                   T.fmt_count(agree, n), bold=bold)  # fmt: skip
     table.section("Selection-observation decomposition (counts)")
-    table.add("Selection / Observation", "Simulation", hw_label, "")
+    table.add("Selection", "Observation", "Simulation", hw_label)
     sim4 = four_way_counts(scores["sim_S"], scores["sim_O"])
     hw4 = four_way_counts(scores["hw_S"], scores["hw_O"])
     for (sel, obs), a, b in zip(
@@ -173,7 +173,7 @@ def paired_table(scores: pd.DataFrame, hw_label: str) -> T.Table:
          ("Mismatched", "Complete"), ("Mismatched", "Incomplete")),
         sim4, hw4, strict=True,
     ):  # fmt: skip
-        table.add(f"{sel} / {obs}", str(a), str(b), "")
+        table.add(sel, obs, str(a), str(b))
     table.section("Observation completion by target (sim / hardware)")
     for target, row in per_target_rates(scores, "O").iterrows():
         table.add(
@@ -210,7 +210,17 @@ def agreement_table(scores: pd.DataFrame, hw_label: str) -> T.Table:
         "none"
     )
     table.add("Predicted primitive identical", T.fmt_count(int(same_pred.sum()), n), "")
-    table.add("Executed primitive identical", T.fmt_count(int(same_exec.sum()), n), "")
+    differ = (
+        (
+            scores.sim_executed_primitive.fillna("none")
+            + " / "
+            + scores.hw_executed_primitive.fillna("none")
+        )[~same_exec]
+        .value_counts()
+        .sort_index()
+    )
+    detail = "; ".join(f"sim / hw {k}: {v}" for k, v in differ.items())
+    table.add("Executed primitive identical", T.fmt_count(int(same_exec.sum()), n), detail)
     follows = int(
         sum(
             (scores[f"{s}_executed_primitive"].fillna("none") == scores[f"{s}_predicted_primitive"].fillna("none"))

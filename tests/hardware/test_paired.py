@@ -128,6 +128,7 @@ def test_tables_are_labelled_emulated_and_count_correctly():
     rows = {r.cells[0]: r.cells for r in table.rows if hasattr(r, "cells")}
     assert rows["Observation (O)"][1:] == ["75.0 (3/4)", "25.0 (1/4)", "50.0 (2/4)"]
     assert rows["Target 1"][1:3] == ["100.0 (2/2)", "50.0 (1/2)"]
+    assert rows["Matched"] == ["Matched", "Incomplete", "1", "3"]  # the last Matched row
     assert PD.kc_counts(s, "hw") == (1, 0, 0, 3)
     agree = {r.cells[0]: r.cells[1] for r in PD.agreement_table(s, label).rows}
     assert agree["Pearson r, per-target O rate"] == "1.000"  # (1, .5) vs (.5, 0)
