@@ -9,6 +9,7 @@ passes the validated config) so a job never re-reads config files.
   plans      run one planner on all initial frames + task texts, parse the plans
   episode    execute one episode and write its frozen log
   score      score all frozen logs of a planner under one named setting
+  unlabelled list the unlabelled recordings (excluded from every analysis)
   tables     Table II (one planner) or Table III + grids (default planner)
 """
 
@@ -179,6 +180,19 @@ def cmd_score(args) -> None:
     )
 
 
+def cmd_unlabelled(args) -> None:
+    """List the unlabelled recordings that every analysis excludes."""
+    config = _config(args)
+    from coralplan.sim import rescore
+
+    _, unlabelled = rescore.split_labelled(rescore.load_episode(p) for p in args.logs)
+    prov = rescore.table_provenance(
+        config, note="unlabelled recordings: excluded from all analyses"
+    )
+    rescore.write_csv(args.out, rescore.unlabelled_listing(unlabelled), prov)
+    log.info("%d unlabelled recordings listed", len(unlabelled))
+
+
 def cmd_table_exec(args) -> None:
     config = _config(args)
     from coralplan.io import read_parquet
@@ -236,8 +250,8 @@ def main(argv: list[str] | None = None) -> int:
         "plans", cmd_plans, "manifest", "frames-dir", "spec-json", "base-dir", "adapters-dir", "out"
     )
     add("episode", cmd_episode, "manifest", "scene", "plans", "episode", "planner", "out")
-    p = add("score", cmd_score, "setting", "out", many=("logs",))
-    p.add_argument("--unlabelled-out", default=None)
+    add("score", cmd_score, "setting", "out", many=("logs",))
+    add("unlabelled", cmd_unlabelled, "out", many=("logs",))
     p = add("table-exec", cmd_table_exec, "scores", "planner", "stem", "counts")
     p.add_argument("--suffix", action="store_true", help="a non-default planner's table")
     add("table-sens", cmd_table_sens, "stem", "groups", "grid", "sweep", many=("scores", "logs"))

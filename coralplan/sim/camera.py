@@ -9,6 +9,9 @@
   fills even-odd and leaves holes), clipped to the image by construction.
   Triangles crossing the near plane are clipped against it first. Projection
   ignores occlusion, as a reference from registered geometry does.
+  Filling is supersampled (`sim.camera.ref_supersample`) and reduced by
+  majority, because `fillConvexPoly` marks every pixel an edge touches while the
+  renderer samples pixel centres.
 
 Intrinsics of a MuJoCo camera: fy = (H/2)/tan(fovy/2), fx = fy, principal point
 at the image centre. In OpenCV's convention pixel centres sit at integer
@@ -66,8 +69,30 @@ def project_mask(
     cam_xmat: np.ndarray,
     k: np.ndarray,
     shape: tuple[int, int],
+    supersample: int = 1,
 ) -> np.ndarray:
-    """Projected reference mask (H, W) bool of world-frame triangles (T, 3, 3)."""
+    """Projected reference mask (H, W) bool of world-frame triangles (T, 3, 3).
+
+    `fillConvexPoly` marks every pixel an edge touches, where the renderer samples
+    pixel centres; thin structures (branches) come out fat. With `supersample`
+    f > 1 the triangles are filled at f times the resolution and a pixel is set
+    when at least half of its f x f sub-pixels are, which approximates
+    pixel-centre coverage.
+    """
+    if supersample > 1:
+        f = int(supersample)
+        kk = np.array(k, float)
+        kk[0, 0] *= f
+        kk[1, 1] *= f
+        kk[:2, 2] = (kk[:2, 2] + 0.5) * f - 0.5
+        big = _fill(triangles_world, cam_pos, cam_xmat, kk, (shape[0] * f, shape[1] * f))
+        votes = big.reshape(shape[0], f, shape[1], f).sum(axis=(1, 3), dtype=np.uint16)
+        return votes * 2 >= f * f
+    return _fill(triangles_world, cam_pos, cam_xmat, k, shape).astype(bool)
+
+
+def _fill(triangles_world, cam_pos, cam_xmat, k, shape) -> np.ndarray:
+    """uint8 (H, W) mask: one fillConvexPoly per (near-clipped) triangle."""
     h, w = shape
     mask = np.zeros((h, w), np.uint8)
     cam = world_to_camera(triangles_world, cam_pos, cam_xmat)
@@ -92,7 +117,7 @@ def project_mask(
         poly = _clip_near(t)
         if poly is not None:
             cv2.fillConvexPoly(mask, fixed_point(poly), 1, lineType=cv2.LINE_8, shift=_SHIFT)
-    return mask.astype(bool)
+    return mask
 
 
 def segmentation_mask(seg: np.ndarray, geom_ids: np.ndarray) -> np.ndarray:

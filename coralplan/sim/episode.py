@@ -187,9 +187,8 @@ class PoolSim:
 
     def reference_mask(self, target: str) -> np.ndarray:
         pos, xmat = self.camera_pose()
-        return cam_mod.project_mask(
-            self.targets[target].triangles_world, pos, xmat, self.k, self.shape
-        )
+        info, factor = self.targets[target], int(self.sim["camera"]["ref_supersample"])
+        return cam_mod.project_mask(info.triangles_world, pos, xmat, self.k, self.shape, factor)
 
 
 def initial_frame(pool: PoolSim, row: dict[str, Any]) -> np.ndarray:

@@ -160,6 +160,9 @@ def build_mjcf(sim: dict[str, Any]) -> str:
     <global offwidth="{cam["width"]}" offheight="{cam["height"]}"/>
     <headlight ambient="0 0 0" diffuse="0 0 0" specular="0 0 0"/>
     <quality shadowsize="0"/>
+    <!-- Clip planes scale with the extent (10 m): near 1 cm so a 0.30 m hover
+         never clips the colony, far 20 m beyond the pool. -->
+    <map znear="0.001" zfar="2"/>
   </visual>
   <statistic extent="{_f(2 * hl)}" center="0 0 {_f(depth / 2)}"/>
   <asset>

@@ -7,6 +7,7 @@ import pytest
 
 from coralplan import io
 from coralplan.scoring import masks, metrics
+from coralplan.sim import camera as cam_mod
 from coralplan.sim import manifest
 from coralplan.sim.__main__ import run_planner
 from coralplan.sim.episode import (
@@ -76,7 +77,14 @@ def test_reference_projection_agrees_with_segmentation(sim_setup):
         initial_frame(pool2, rows.loc["T1-clear-ambient-orbit"].to_dict())
         obs, ref = pool2.observed_mask("T1"), pool2.reference_mask("T1")
         assert obs.sum() > 200
-        assert masks.iou(obs, ref) > 0.9
+        assert masks.iou(obs, ref) > 0.95
+        # Thin branches: supersampled filling matches pixel-centre rendering better.
+        initial_frame(pool2, rows.loc["T1-clear-ambient-orbit"].to_dict() | {"target": "T2"})
+        obs = pool2.observed_mask("T2")
+        pos, xmat = pool2.camera_pose()
+        tri = pool2.targets["T2"].triangles_world
+        plain_fill = cam_mod.project_mask(tri, pos, xmat, pool2.k, pool2.shape, 1)
+        assert masks.iou(obs, pool2.reference_mask("T2")) > masks.iou(obs, plain_fill) + 0.05
     finally:
         pool2.close()
 

@@ -71,14 +71,9 @@ rule scoring_sim_unlabelled:
         runtime=5,
     params:
         cfg=SC_CFG,
-        main=config["scoring"]["main_setting"],
-        scratch=lambda w, output: os.path.join(
-            os.path.dirname(output[0]), ".unlabelled_check.parquet"
-        ),
     shell:
-        "python -m coralplan.sim score --threads {threads} --config-json {params.cfg:q} --setting {params.main}"
-        " --out {params.scratch} --unlabelled-out {output} --logs {input.logs} > {log} 2>&1"
-        " && rm -f {params.scratch}"
+        "python -m coralplan.sim unlabelled --threads {threads} --config-json {params.cfg:q}"
+        " --out {output} --logs {input.logs} > {log} 2>&1"
 
 
 rule scoring_sim_table_exec:

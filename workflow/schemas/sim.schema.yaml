@@ -57,6 +57,7 @@ properties:
       rate_hz: {type: number, exclusiveMinimum: 0, default: 5.0, description: logged frame rate (Hz)}
       pos_m: {$ref: "#/definitions/vec3", default: [0.235, 0.0, 0.0], description: "optical centre in the vehicle body frame (m): at the hull's front face"}
       tilt_deg: {type: number, minimum: -90, maximum: 90, default: 20.0, description: downward tilt of the optical axis (deg)}
+      ref_supersample: {type: integer, minimum: 1, default: 4, description: "reference masks are filled at this factor of the resolution and reduced by majority, approximating the renderer's pixel-centre sampling"}
   turbidity: {$ref: "#/definitions/names", default: [clear, low, medium, high], description: turbidity levels of the suite (names of optics.TURBIDITY)}
   lighting: {$ref: "#/definitions/names", default: [ambient, headlight, lamps], description: lighting levels of the suite (names of optics.LIGHTING)}
   primitives: {$ref: "#/definitions/names", default: [orbit, patch, survey], description: reference primitives of the suite (supported vocab primitives)}
