@@ -1,0 +1,188 @@
+"""The cluster path: profiles, SLURM scripts and (opt-in) a real SLURM run.
+
+The real run (`scripts/slurm/ci_cluster_test.sh`: Debian SLURM + munge on
+loopback, the CI subset through `snakemake --executor slurm`, byte-identical
+tables) needs root, apt and a few minutes, so it runs only with
+CORALPLAN_CLUSTER_TEST=1. The other tests check the static parts everywhere.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[2]
+SLURM_DIR = REPO / "scripts" / "slurm"
+PROFILES = REPO / "profiles"
+RULES_DIR = REPO / "workflow" / "rules"
+
+# Options snakemake-executor-plugin-slurm 2.8.0 sets itself and refuses in
+# slurm_extra (its validation.get_forbidden_slurm_options).
+FORBIDDEN_EXTRA = re.compile(
+    r"--(gres|gpus|mem|time|partition|account|ntasks|cpus-per-task|job-name|output)\b"
+)
+
+
+def _load_module(name: str, path: Path):
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+groups = _load_module("coralplan_slurm_groups", SLURM_DIR / "groups.py")
+cluster_jobs = _load_module("coralplan_cluster_jobs", REPO / "benchmarks" / "cluster_jobs.py")
+
+
+def _profile(name: str) -> dict:
+    with open(PROFILES / name / "config.yaml", encoding="utf-8") as fh:
+        return yaml.safe_load(fh)
+
+
+def _workflow_rules() -> tuple[set[str], set[str]]:
+    by_stage, local = groups.stage_rules(RULES_DIR)
+    return {r for rules in by_stage.values() for r in rules}, local
+
+
+def test_default_profile_is_local_and_minimal():
+    prof = _profile("default")
+    # Loaded automatically and merged over any --profile: it must not pick an
+    # executor or resources that would override a cluster profile.
+    for key in ("executor", "default-resources", "set-resources", "jobs", "set-threads"):
+        assert key not in prof, f"profiles/default sets {key}"
+    assert prof["rerun-incomplete"] is True
+    assert prof["keep-going"] is False
+
+
+@pytest.mark.parametrize("name", ["slurm", "paper-slurm"])
+def test_slurm_profiles_are_valid_for_the_plugin(name):
+    prof = _profile(name)
+    assert prof["executor"] == "slurm"
+    rules, _ = _workflow_rules()
+    resources = [prof.get("default-resources") or {}, *(prof.get("set-resources") or {}).values()]
+    for res in resources:
+        assert not FORBIDDEN_EXTRA.search(str(res.get("slurm_extra", ""))), res
+        for key in res:
+            assert key not in {"slurm_account", "slurm_partition"} or not str(res[key]).startswith(
+                "<"
+            ), f"profiles/{name}: placeholder {key} left active"
+    # A renamed rule would silently lose its GPU request.
+    for rule in prof.get("set-resources") or {}:
+        assert rule in rules, f"profiles/{name}: set-resources names unknown rule {rule}"
+
+
+def test_paper_profile_gives_every_planner_loading_rule_a_gpu():
+    prof = _profile("paper-slurm")
+    gpu_rules = {
+        r
+        for r, res in prof["set-resources"].items()
+        if res.get("gres") == "gpu:1" or res.get("gpu")
+    }
+    # Rules whose command loads the planner model (the 7B at paper scale):
+    # they pass a base-model folder to their command.
+    loading = set()
+    for smk in RULES_DIR.glob("*.smk"):
+        text = smk.read_text(encoding="utf-8")
+        for block in re.split(r"\n(?=[ \t]*rule \w+:)", text):
+            m = re.match(r"\s*rule (\w+):", block)
+            if m and re.search(r"--base-dir|planner_files\(config\)", block):
+                loading.add(m.group(1))
+    assert loading, "found no planner-loading rule; has the rule layout changed?"
+    assert loading <= gpu_rules, f"no GPU request for {sorted(loading - gpu_rules)}"
+
+
+def test_every_rule_declares_threads_mem_and_runtime():
+    missing = []
+    for smk in RULES_DIR.glob("*.smk"):
+        text = smk.read_text(encoding="utf-8")
+        for block in re.split(r"\n(?=[ \t]*rule \w+:)", text):
+            m = re.match(r"\s*rule (\w+):", block)
+            if not m:
+                continue
+            for key in ("threads:", "mem_mb=", "runtime="):
+                if key not in block:
+                    missing.append(f"{smk.name}:{m.group(1)} lacks {key}")
+    assert not missing, missing
+
+
+def test_groups_one_per_stage_without_local_rules(tmp_path):
+    rules = tmp_path / "workflow" / "rules"
+    rules.mkdir(parents=True)
+    (rules / "a.smk").write_text(
+        "localrules:\n    a_small,\n    a_table,\n\n\nrule a_big:\n    shell: 'x'\n\n\n"
+        "rule a_small:\n    shell: 'x'\n\n\nif True:\n\n    rule a_cond:\n        shell: 'x'\n\n\n"
+        "rule a_table:\n    shell: 'x'\n\n\nuse rule a_big as a_copy with:\n    threads: 2\n"
+    )
+    (rules / "b.smk").write_text("localrules: b_only\n\n\nrule b_only:\n    shell: 'x'\n")
+    args = groups.group_args(tmp_path, components=7)
+    assert args[0] == "--groups"
+    split = args.index("--group-components")
+    assert sorted(args[1:split]) == ["a_big=a", "a_cond=a", "a_copy=a"]
+    assert args[split + 1 :] == ["a=7"]
+
+
+def test_groups_cover_the_real_workflow():
+    rules, local = _workflow_rules()
+    args = groups.group_args(REPO)
+    grouped = {a.split("=")[0] for a in args[1 : args.index("--group-components")]}
+    assert grouped == rules - local
+    assert not grouped & local
+
+
+def test_job_times_parser():
+    log = """
+[Sun Dec 13 04:27:27 2026]
+localrule sim_manifest:
+    output: x
+    jobid: 5
+[Sun Dec 13 04:27:27 2026]
+rule data_records:
+    jobid: 2
+[Sun Dec 13 04:27:31 2026]
+Finished jobid: 5 (Rule: sim_manifest)
+[Sun Dec 13 04:27:47 2026]
+Finished jobid: 2 (Rule: data_records)
+""".splitlines()
+    assert cluster_jobs.job_times(log) == {"sim_manifest": [4.0], "data_records": [20.0]}
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in SLURM_DIR.glob("*.sh")))
+def test_scripts_parse(script):
+    subprocess.run(["bash", "-n", str(SLURM_DIR / script)], check=True)
+
+
+def test_slurm_conf_binds_loopback_only():
+    start = (SLURM_DIR / "start.sh").read_text(encoding="utf-8")
+    for line in (
+        "SlurmctldHost=localhost(127.0.0.1)",
+        "CommunicationParameters=NoCtldInAddrAny,NoInAddrAny",
+        "AccountingStorageType=accounting_storage/none",
+        "NodeAddr=127.0.0.1",
+    ):
+        assert line in start, line
+
+
+@pytest.mark.skipif(
+    os.environ.get("CORALPLAN_CLUSTER_TEST") != "1",
+    reason="set CORALPLAN_CLUSTER_TEST=1 to install SLURM (root, apt) and run the CI subset through it",
+)
+def test_ci_subset_through_real_slurm():
+    proc = subprocess.run(
+        ["bash", str(SLURM_DIR / "ci_cluster_test.sh")],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=int(os.environ.get("CORALPLAN_CLUSTER_TIMEOUT", "1800")) + 600,
+    )
+    sys.stdout.write(proc.stdout)
+    sys.stderr.write(proc.stderr)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    assert "cluster-test: PASS" in proc.stdout
