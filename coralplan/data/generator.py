@@ -260,8 +260,8 @@ def _style(rng: np.random.Generator, domain: str) -> dict:
         }
         if domain == "wild_indeterminate":
             level = "high"
-            post["blur"] = rng.uniform(2.0, 3.5)
-            post["noise"] = rng.uniform(8.0, 14.0)
+            post["blur"] = rng.uniform(1.5, 3.0)
+            post["noise"] = rng.uniform(6.0, 12.0)
         sun = rng.uniform(0.6, 1.1)
         head = (rng.uniform(0.15, 0.35), rng.uniform(0.15, 0.45))  # diver's strobe
     else:  # physical_target: the pool
@@ -278,7 +278,7 @@ def _style(rng: np.random.Generator, domain: str) -> dict:
         head = (preset.headlight_ambient, preset.headlight_diffuse)
     water = optics.turbidity_water(level, colour, rng)
     if domain == "wild_indeterminate":
-        water = water.scaled(rng.uniform(1.3, 1.8))
+        water = water.scaled(rng.uniform(1.1, 1.6))
     bright = rng.uniform(0.75, 1.15)
     water = optics.WaterParams(
         water.beta_d, water.beta_b, tuple(float(min(c * bright, 1.0)) for c in water.b_inf)
@@ -457,7 +457,7 @@ def sample_scene(
         lookat = ref + rng.normal(0, [0.25 * rb, 0.25 * rb, 0.05 * rb])
     if domain == "wild_indeterminate":
         # Aim off the colony or far away: the reference plan cannot be read off.
-        lookat = np.asarray(lookat) + np.r_[rng.normal(0, 0.6, 2), 0]
+        lookat = np.asarray(lookat) + np.r_[rng.normal(0, 0.4, 2), 0]
         dist *= rng.uniform(1.0, 2.0)
     if domain in ("wild", "wild_indeterminate"):
         for i in range(int(rng.integers(2, 9))):

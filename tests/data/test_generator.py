@@ -175,3 +175,24 @@ def test_scene_kind_informs_the_primitive():
         assert 0.4 < dist[best] < 0.9, prim
     # Each primitive has its own most likely scene kind.
     assert len({max(d, key=d.get) for d in SCENE_GIVEN_PRIMITIVE.values()}) == 4
+
+
+def _noise_floor(img: np.ndarray) -> float:
+    """Median absolute Laplacian of the grey image: sensor noise, robust to edges."""
+    f = img.astype(float).mean(axis=2)
+    lap = f[1:-1, 1:-1] - 0.25 * (f[:-2, 1:-1] + f[2:, 1:-1] + f[1:-1, :-2] + f[1:-1, 2:])
+    return float(np.median(np.abs(lap)))
+
+
+def test_wild_images_look_different():
+    """Wild-domain renders are noisier than synthetic ones, indeterminate ones more so."""
+    floors = {"synthetic": [], "wild": [], "wild_indeterminate": []}
+    with World(5, 64) as world:
+        for i in range(8):
+            for domain in floors:
+                rng = np.random.default_rng([i, 2])
+                scene, _, _ = sample_scene(rng, world, {"health": "healthy"}, "lone_colony", domain)
+                floors[domain].append(_noise_floor(world.render(scene)))
+    mean = {d: np.mean(v) for d, v in floors.items()}
+    assert mean["wild"] > 1.3 * mean["synthetic"]
+    assert mean["wild_indeterminate"] > mean["wild"]
