@@ -132,17 +132,22 @@ def render_tex(table: Table, provenance: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _md_escape(text: str) -> str:
+    return str(text).replace("|", r"\|")
+
+
 def render_md(table: Table, provenance: Mapping[str, Any]) -> str:
     lines = [f"<!-- {line} -->" for line in _provenance_lines(provenance)]
     lines += [f"**Table: {table.caption}**", ""]
-    lines.append("| " + " | ".join(table.columns) + " |")
+    lines.append("| " + " | ".join(_md_escape(c) for c in table.columns) + " |")
     lines.append("|" + "|".join(["---"] * len(table.columns)) + "|")
     for row in table.rows:
         if isinstance(row, Section):
-            lines.append(f"| *{row.title}* |" + " |" * (len(table.columns) - 1))
+            lines.append(f"| *{_md_escape(row.title)}* |" + " |" * (len(table.columns) - 1))
         else:
             cells = [
-                f"**{c}**" if i in row.bold and c != "--" else c for i, c in enumerate(row.cells)
+                f"**{_md_escape(c)}**" if i in row.bold and c != "--" else _md_escape(c)
+                for i, c in enumerate(row.cells)
             ]
             lines.append("| " + " | ".join(cells) + " |")
     for note in table.notes:
