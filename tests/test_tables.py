@@ -26,7 +26,7 @@ def test_tex_uses_booktabs_pm_and_escapes():
     assert r"\toprule" in tex and r"\midrule" in tex and r"\bottomrule" in tex
     assert r"$\mathbf{74.4\pm1.1}$" in tex
     assert r"\rowcolor{black!6} Majority\_class & -- & 31.1 \\" in tex
-    assert r"Demo 100\% table" in tex
+    assert r"\caption{Demo 100% table}" in tex  # captions are LaTeX, passed through
 
 
 def test_all_three_files_and_provenance(tmp_path):
