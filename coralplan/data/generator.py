@@ -32,6 +32,8 @@ Scenes: how the image relates to the primitive
                         bleached colony)                                     -> patch
         reef_transect   many colonies on reef rubble, a view along the reef -> survey
         table_above     a flat colony (mostly table) seen from nearly above -> top-view
+    In the pool the same kinds apply to the photographed target (reef_transect
+    there is a side view along the row of the four targets).
     Backgrounds: sand or reef rubble (seabed), tiles (pool). Health drives the
     colony colours (`coralplan.sim.corals.health_rgba`); water colour,
     turbidity, light and camera effects vary per record. The `scene` column

@@ -20,9 +20,11 @@ at the image centre).
 Turbidity presets (`TURBIDITY`, coefficients in 1/m, (R, G, B)). The four
 levels follow the ordering of Jerlov's water types (Jerlov 1976, "Marine
 Optics"; diffuse attenuation K_d of types I ... 9C as tabulated by Solonenko &
-Mobley 2015, Appl. Opt. 54(17)), rounded and read at about 600 / 525 / 475 nm:
+Mobley 2015, Appl. Opt. 54(17)), rounded, read at about 650 / 525 / 475 nm for
+R / G / B:
 
-    clear   near pure water (Pope & Fry 1997 absorption; a clean pool, type I)
+    clear   a clean pool, slightly above the clearest natural waters (Smith &
+            Baker 1981, Appl. Opt. 20(2): K_w about 0.35 / 0.05 / 0.02; type I)
             beta_D = (0.35, 0.07, 0.04), beta_B = (0.02, 0.03, 0.04)
     low     clear oceanic (type II-III)
             beta_D = (0.45, 0.12, 0.10), beta_B = (0.08, 0.10, 0.12)
@@ -31,8 +33,11 @@ Mobley 2015, Appl. Opt. 54(17)), rounded and read at about 600 / 525 / 475 nm:
     high    turbid coastal (type 5C-9C)
             beta_D = (1.00, 0.75, 1.00), beta_B = (0.90, 1.00, 1.10)
 
-Akkaynak & Treibitz (2018) show that beta_B differs from beta_D and that both
-vary with range and reflectance; constant effective values are the usual
+beta_D values are approximate, rounded values within the ranges those
+sources give (not read off a table to the digit); beta_B values are a
+choice that grows with turbidity as scattering does. Neither was fitted to
+any result. Akkaynak & Treibitz (2018) show that beta_B differs from beta_D
+and that both vary with range and reflectance; constant effective values are the usual
 first-order approximation for ranges of a few metres. `turbidity_water(name,
 water_colour, rng)` draws coefficients inside +-15 % of a preset for data
 generation. Veiling-light colours (`WATER_COLOURS`, sRGB) are typical reef and
