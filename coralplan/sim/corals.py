@@ -31,6 +31,14 @@ MJCF API (names are prefixed so many colonies fit in one model)
     geom_names(name)                 -> the geom names of one colony body, for
                                         target-instance segmentation (`model.geom(...)`)
     material_names(prefix)           -> the patch material names, for recolouring
+    colony.mjcf_model(name)          -> a stand-alone model (colony on a plane)
+
+Colours
+    colony.rgba(health=None, variant=0) -> (N_PATCHES, 4) per-patch RGBA, fixed
+                                        by (seed, health, variant); what
+                                        mjcf_assets writes for colony.health
+    health_rgba(health, rng)         -> the same from any generator (random pigment)
+    Recolour a compiled model with `model.mat_rgba[material ids] = rgba`.
 
 Reference geometry (body frame, metres), for projecting reference masks with
 OpenCV (`cv2.projectPoints` then one `cv2.fillConvexPoly` per triangle):
@@ -39,6 +47,8 @@ OpenCV (`cv2.projectPoints` then one `cv2.fillConvexPoly` per triangle):
     colony.bounding_radius    -> radius of the sphere about the reference point
                                  that holds every vertex
     colony.height, colony.footprint_radius
+    colony.patch_centroids()  -> (N_PATCHES, 3), e.g. to aim a camera at a lesion
+    colony.vertices / faces / face_patch: the raw mesh
 
 `POOL_TARGETS` holds the four physical targets T1..T4 of the pool (four growth
 forms, four health states), used by the simulator and photographed for the
