@@ -16,8 +16,9 @@
 #    COMPLETED, and each left its SLURM log;
 # 4. checks that every file the SLURM run wrote under results/ (logs aside)
 #    is byte-identical to the local run of the same config: `--local-results`,
-#    else `results/` of this checkout when snakemake says it is up to date for
-#    that config, else (or with --local-run) a local run in a second copy;
+#    else scripts/run_subset.sh's copy ($CORALPLAN_SUBSET_DIR, default
+#    /tmp/coralplan-ci-subset) when it holds the same tree and snakemake says
+#    it is up to date, else (or with --local-run) a local run in a second copy;
 # 5. stops the daemons by their PIDs (trap on exit, also on failure).
 #
 # Environment: SNAKEMAKE (default .venv/bin/snakemake), CORALPLAN_CLUSTER_WORKDIR
@@ -103,27 +104,35 @@ bash "$here/start.sh"
 t_start=$(stamp $t)
 
 # --- 2. the local reference ------------------------------------------------
+# The SLURM copy is made first: a reference counts only if it was run from
+# exactly the same tree (code and config), so stale results never compare.
+copy_tree "$work/slurm"
+same_tree() {  # dir: holds the same files as the SLURM copy (outputs aside)
+    diff -rq --exclude=results --exclude=.snakemake --exclude=__pycache__ \
+        "$work/slurm" "$1" >/dev/null 2>&1
+}
 t=$SECONDS
-if [ -z "$local_results" ]; then
-    # Up to date for this config (code, params, mtime triggers) means
-    # results/ of this checkout is the local run of the same subset.
-    if [ "$local_run" = 0 ] && "$SNAKEMAKE" -n --quiet rules --configfile "$configfile" >"$work/local-dryrun.log" 2>&1 \
-        && grep -q "Nothing to be done" "$work/local-dryrun.log"; then
-        local_results="$repo/results"
-        log "reference: $local_results (up to date for $configfile)"
-    else
-        log "reference: results/ is not up to date for $configfile; running it locally in $work/local"
-        copy_tree "$work/local"
-        (cd "$work/local" && "$SNAKEMAKE" --configfile "$configfile" >"$work/local.log" 2>&1) \
-            || { tail -n 40 "$work/local.log" >&2; fail "local run failed (log: $work/local.log)"; }
-        local_results="$work/local/results"
+if [ -z "$local_results" ] && [ "$local_run" = 0 ]; then
+    # scripts/run_subset.sh's copy, when scripts/test.sh ran it just before.
+    subset="${CORALPLAN_SUBSET_DIR:-/tmp/coralplan-ci-subset}"
+    if [ -d "$subset/results" ] && same_tree "$subset" \
+        && (cd "$subset" && "$SNAKEMAKE" -n --configfile "$configfile" >"$work/subset-dryrun.log" 2>&1) \
+        && grep -q "Nothing to be done" "$work/subset-dryrun.log"; then
+        local_results="$subset/results"
+        log "reference: $local_results (local run of the same tree and config)"
     fi
+fi
+if [ -z "$local_results" ]; then
+    log "reference: running $configfile locally in $work/local"
+    copy_tree "$work/local"
+    (cd "$work/local" && "$SNAKEMAKE" --configfile "$configfile" --cores "$(getconf _NPROCESSORS_ONLN)" >"$work/local.log" 2>&1) \
+        || { tail -n 40 "$work/local.log" >&2; fail "local run failed (log: $work/local.log)"; }
+    local_results="$work/local/results"
 fi
 t_local=$(stamp $t)
 [ -d "$local_results" ] || fail "reference results folder $local_results does not exist"
 
 # --- 3. the SLURM run ------------------------------------------------------
-copy_tree "$work/slurm"
 group_args=()
 node_cpus=$(sinfo -h -n "$SLURM_NODE" -o %c)
 node_mem_mb=$(sinfo -h -n "$SLURM_NODE" -o %m)
