@@ -6,7 +6,8 @@ their merge in <= 4 min (two jobs at a time, as the workflow runs them).
 Measured here, per pair: the twin episode (plant + sensors + log writing), the
 merge (read, time sync, projection of the reference masks, Parquet), frames
 and mocap samples; then the projected stage time ((start-up + mean twin + mean
-merge) x pairs / 2 parallel jobs) and the paired scoring of what was written.
+merge) x pairs / 2 parallel jobs, plus the frames and batched plans jobs)
+and the paired scoring of what was written.
 The planner is the configured one unless `--planner keyword` (no trained
 adapter needed). Timings under CPU contention are meaningless: run it on an
 idle machine.
@@ -88,18 +89,23 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         hw_paths, sim_paths = [], []
+        t0 = time.perf_counter()
+        frame_index = twin.write_frames(config, tmp / "frames")
+        t_frames = time.perf_counter() - t0
+        plans = tmp / "plans.parquet"
+        twin.plan_all(config, tmp / "frames", plans, Path(dirs["base"]), Path(dirs["adapters"]))
+        t_plans = time.perf_counter() - t0 - t_frames
+        print(f"{len(frame_index)} initial frames {t_frames:.2f} s, batched plans {t_plans:.2f} s")
         for pid in pair_ids:
             folder = tmp / "logs" / f"hw-{pid}"
             t0 = time.perf_counter()
-            twin.emulate_pair(config, pid, folder, Path(dirs["base"]), Path(dirs["adapters"]))
+            twin.emulate_pair(config, pid, folder, plans)
             t1 = time.perf_counter()
             out = tmp / "episodes" / f"hw-{pid}.parquet"
             report = merge_folder(folder, out, tmp / "merge" / f"{pid}.json", settings)
             t2 = time.perf_counter()
             sim_out = tmp / "sim" / f"simhw-{pid}.parquet"
-            twin.simulate_counterpart(
-                config, pid, sim_out, Path(dirs["base"]), Path(dirs["adapters"])
-            )
+            twin.simulate_counterpart(config, pid, sim_out, plans)
             t_twin.append(t1 - t0)
             t_merge.append(t2 - t1)
             frames.append(report["n_frames"])
@@ -116,11 +122,12 @@ def main() -> None:
     start = startup_s()
     n_all = len(manifest)
     per = start + float(np.mean(t_twin)) + start + float(np.mean(t_merge))
+    fixed = start + t_frames + start + t_plans  # one frames job (all pairs), one plans job
     print(f"pairs measured {len(pair_ids)} of {n_all}; mean frames {np.mean(frames):.0f}, "
           f"mean mocap samples {np.mean(samples):.0f}")  # fmt: skip
     print(f"mean twin {np.mean(t_twin):.2f} s, mean merge {np.mean(t_merge):.2f} s, "
           f"process start-up {start:.2f} s")  # fmt: skip
-    projected = per * n_all / 2
+    projected = fixed + per * n_all / 2
     print(f"projected: {n_all} twin logs + merges on 2 parallel jobs: {projected / 60:.2f} min "
           f"(target <= 4 min) {'OK' if projected <= 240 else 'OVER'}")  # fmt: skip
     print(f"paired scoring of {len(pair_ids)} pairs: {t_score:.2f} s")

@@ -74,22 +74,36 @@ def cmd_paired(args: argparse.Namespace) -> None:
     log.info("paired: %d pairs scored", len(scores))
 
 
-def cmd_emulate(args: argparse.Namespace) -> None:
+def cmd_frames(args: argparse.Namespace) -> None:
+    from coralplan.hardware import twin
+
+    cfg = json.loads(args.config_json)
+    table = twin.write_frames(cfg, Path(args.out_dir))
+    log.info("%d initial frames in %s", len(table), args.out_dir)
+
+
+def cmd_plans(args: argparse.Namespace) -> None:
     from coralplan.hardware import targets, twin
 
     cfg = json.loads(args.config_json)
     dirs = targets.planner_dirs(cfg)
-    twin.emulate_pair(cfg, args.pair_id, Path(args.out), Path(dirs["base"]), Path(dirs["adapters"]))
+    plans = twin.plan_all(
+        cfg, Path(args.frames_dir), Path(args.out), Path(dirs["base"]), Path(dirs["adapters"])
+    )
+    log.info("%d plans, %d executable", len(plans), int(plans["executable"].sum()))
+
+
+def cmd_emulate(args: argparse.Namespace) -> None:
+    from coralplan.hardware import twin
+
+    twin.emulate_pair(json.loads(args.config_json), args.pair_id, Path(args.out), Path(args.plans))
 
 
 def cmd_simulate(args: argparse.Namespace) -> None:
-    from coralplan.hardware import targets, twin
+    from coralplan.hardware import twin
 
     cfg = json.loads(args.config_json)
-    dirs = targets.planner_dirs(cfg)
-    twin.simulate_counterpart(
-        cfg, args.pair_id, Path(args.out), Path(dirs["base"]), Path(dirs["adapters"])
-    )
+    twin.simulate_counterpart(cfg, args.pair_id, Path(args.out), Path(args.plans))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -122,6 +136,15 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out-agreement", required=True, help="stem of paired_agreement.{md,csv}")
     p.add_argument("--out-kc", required=True)
     p.set_defaults(func=cmd_paired)
+    p = sub.add_parser("frames", help="initial on-board frames of every planned episode")
+    p.add_argument("--config-json", required=True)
+    p.add_argument("--out-dir", required=True)
+    p.set_defaults(func=cmd_frames)
+    p = sub.add_parser("plans", help="one batched planner run over the initial frames")
+    p.add_argument("--config-json", required=True)
+    p.add_argument("--frames-dir", required=True)
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_plans)
     for name, func, what in (
         ("emulate", cmd_emulate, "emulated pool twin: write one log folder"),
         ("simulate", cmd_simulate, "simulated counterpart of one pair"),
@@ -129,6 +152,7 @@ def main(argv: list[str] | None = None) -> None:
         p = sub.add_parser(name, help=what)
         p.add_argument("--config-json", required=True)
         p.add_argument("--pair-id", required=True)
+        p.add_argument("--plans", required=True)
         p.add_argument("--out", required=True)
         p.set_defaults(func=func)
     args = parser.parse_args(argv)

@@ -70,6 +70,20 @@ def real_log_input(config: Mapping[str, Any]):
     return lambda wildcards: log_folder(config, by_pair[wildcards.pair_id])
 
 
+def frame_paths(config: Mapping[str, Any]) -> list[str]:
+    """Initial frames the plans job reads (twin episodes only without real logs)."""
+    m = pair_manifest(config)
+    ids = list(m["sim_episode_id"]) + ([] if uses_real_logs(config) else list(m["hw_episode_id"]))
+    return [f"{HW_DIR}/frames/{e}.png" for e in ids]
+
+
+def real_log_folders(config: Mapping[str, Any]) -> list[str]:
+    """Folders of the paired real recordings (their start poses fix the counterparts')."""
+    if not uses_real_logs(config):
+        return []
+    return [log_folder(config, e) for e in hw_episode_ids(config)]
+
+
 def episode_paths(config: Mapping[str, Any]) -> dict[str, list[str]]:
     return {
         "hw": [f"{HW_DIR}/episodes/{e}.parquet" for e in hw_episode_ids(config)],

@@ -87,37 +87,30 @@ def episode_row(config: Mapping[str, Any], pair: Mapping[str, Any], episode_id: 
     }
 
 
-def _plan(planner, image: np.ndarray, text: str) -> dict[str, Any]:
-    from coralplan.planner.parser import parse_plan
+def planned_episodes(config: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """(pair id, episode id) of every episode whose plan the hardware stage predicts.
 
-    raw = planner.predict([image], [text])[0]
-    p = parse_plan(raw)
-    return {"raw_text": raw, **p.slots(), "accepted": p.accepted, "n_fields": p.n_fields,
-            "executable": p.executable}  # fmt: skip
-
-
-def _load_planner(config, base_dir: Path, adapters_dir: Path):
-    from coralplan.planner.api import load_planner
-
-    spec = hwt.planner_spec(config)
-    return spec["name"], load_planner(spec, base_dir, adapters_dir)
+    The simulated counterparts always; the twin's episodes when it runs (a real
+    recording brings its own logged planner output).
+    """
+    m = hwt.pair_manifest(config)
+    out = [(p, e) for p, e in zip(m["pair_id"], m["sim_episode_id"], strict=True)]
+    if not hwt.uses_real_logs(config):
+        out += [(p, e) for p, e in zip(m["pair_id"], m["hw_episode_id"], strict=True)]
+    return out
 
 
-# ----------------------------------------------------------------- counterpart
+def counterpart_pool(config: Mapping[str, Any], pair: Mapping[str, Any]):
+    """The simulator's pool for a pair's simulated side.
 
-
-def simulate_counterpart(
-    config: Mapping[str, Any], pair_id: str, out: Path, base_dir: Path, adapters_dir: Path
-) -> None:
-    """The simulated side of a pair: the simulator's own episode runner, unchanged."""
+    For a real recording the start pose is the recording's measured
+    target-relative start (the same initial layout, whatever the pool's mocap
+    frame); for the twin both sides use the pair's seeded start pose.
+    """
     from coralplan.sim import episode as sim_episode
 
-    pair = pair_row(config, pair_id)
-    row = episode_row(config, pair, pair["sim_episode_id"])
-    name, planner = _load_planner(config, base_dir, adapters_dir)
     pool = sim_episode.PoolSim(config["sim"])
     if hwt.uses_real_logs(config):
-        # Same initial layout as the recording: its measured target-relative start.
         from coralplan.hardware.logformat import read_log
         from coralplan.hardware.merge import MergeSettings, start_camera_in_target_frame
 
@@ -130,14 +123,83 @@ def simulate_counterpart(
         rel = start_camera_in_target_frame(
             read_log(hwt.log_folder(config, pair["hw_episode_id"])), settings
         )
-        pose = pool.targets[row["target"]].pose
+        pose = pool.targets[pair["target"]].pose
         pool.start_camera = lambda target, seed: pose.to_world(rel)  # noqa: ARG005
+    return pool
+
+
+def write_frames(config: Mapping[str, Any], out_dir: Path) -> pd.DataFrame:
+    """Initial on-board frame of every planned episode (PNG) and their task texts."""
+    from coralplan.io import atomic_path, write_parquet
+    from coralplan.sim import episode as sim_episode
+
+    rows = []
+    for pair_id, eid in planned_episodes(config):
+        pair = pair_row(config, pair_id)
+        row = episode_row(config, pair, eid)
+        if eid == pair["sim_episode_id"]:
+            pool = counterpart_pool(config, pair)
+            try:
+                img = sim_episode.initial_frame(pool, row)
+            finally:
+                pool.close()
+        else:
+            img = twin_initial_frame(config, pair_id)
+        with atomic_path(Path(out_dir) / f"{eid}.png", suffix=".png") as tmp:
+            if not cv2.imwrite(str(tmp), img[..., ::-1]):
+                raise OSError(f"could not write the initial frame of {eid}")
+        rows.append({"episode_id": eid, "pair_id": pair_id, "task_text": row["task_text"]})
+    table = pd.DataFrame(rows)
+    write_parquet(Path(out_dir) / "frames.parquet", table)
+    return table
+
+
+def plan_all(
+    config: Mapping[str, Any], frames_dir: Path, out: Path, base_dir: Path, adapters_dir: Path
+) -> pd.DataFrame:
+    """One batched planner run over every initial frame (the simulator's own helper)."""
+    from coralplan.io import read_parquet, write_parquet
+    from coralplan.planner.api import load_planner
+    from coralplan.runtime import pin_threads
+    from coralplan.sim.__main__ import run_planner
+
+    spec = hwt.planner_spec(config)
+    planner = load_planner(spec, base_dir, adapters_dir)
+    pin_threads(int(config["threads_per_job"]))  # torch may be imported now
+    plans = run_planner(planner, read_parquet(Path(frames_dir) / "frames.parquet"), frames_dir)
+    write_parquet(out, plans, metadata={"planner": spec})
+    return plans
+
+
+def plan_of(plans_path: Path, episode_id: str) -> dict[str, Any]:
+    from coralplan.io import read_parquet
+    from coralplan.sim.episode import plain
+
+    plans = read_parquet(plans_path)
+    sel = plans[plans["episode_id"] == episode_id]
+    if len(sel) != 1:
+        raise KeyError(f"no plan for episode '{episode_id}' in {plans_path}")
+    return plain(sel.iloc[0].to_dict())
+
+
+# ----------------------------------------------------------------- counterpart
+
+
+def simulate_counterpart(
+    config: Mapping[str, Any], pair_id: str, out: Path, plans_path: Path
+) -> None:
+    """The simulated side of a pair: the simulator's own episode runner, unchanged."""
+    from coralplan.sim import episode as sim_episode
+
+    pair = pair_row(config, pair_id)
+    row = episode_row(config, pair, pair["sim_episode_id"])
+    plan = plan_of(plans_path, row["episode_id"])
+    pool = counterpart_pool(config, pair)
     try:
-        plan = _plan(planner, sim_episode.initial_frame(pool, row), row["task_text"])
-        df, meta = sim_episode.run_episode(pool, row, plan, name)
+        df, meta = sim_episode.run_episode(pool, row, plan, hwt.planner_spec(config)["name"])
     finally:
         pool.close()
-    # The pair's layout: the sim layout plus this repetition's seeded start pose.
+    # The pair's layout: the sim layout plus this repetition's start pose.
     meta.update(layout_id=pair["layout_id"], pair_id=pair_id, repetition=int(pair["repetition"]))
     write_parquet(out, sim_episode.log_table(df), metadata={"episode": meta})
 
@@ -225,49 +287,82 @@ def _mocap_fed_vehicle(base):
     return MocapFed
 
 
-def emulate_pair(
-    config: Mapping[str, Any], pair_id: str, out: Path, base_dir: Path, adapters_dir: Path
-) -> None:
+class _Twin:
+    """One pair's perturbed pool, nominal vehicle and distorting camera."""
+
+    def __init__(self, config: Mapping[str, Any], pair_id: str):
+        from coralplan.sim import episode as E
+        from coralplan.sim import scene
+        from coralplan.sim.vehicle import Vehicle
+
+        sim = config["sim"]
+        self.twin = config["hardware"]["twin"]
+        self.pair = pair_row(config, pair_id)
+        self.row = episode_row(config, self.pair, self.pair["hw_episode_id"])
+        self.pert = draw_perturbation(self.twin, int(self.pair["seed"]) + int(pair_id.lstrip("P")))
+        # Plant: perturbed model; controller and trim: the nominal vehicle.
+        plant = {**sim, "vehicle": {**sim["vehicle"]}}
+        plant["vehicle"]["mass_kg"] = sim["vehicle"]["mass_kg"] * self.pert["mass_factor"]
+        plant["vehicle"]["current_mps"] = self.pert["current_mps"]
+        self.pool = E.PoolSim(plant)
+        self.pool.model.opt.density *= self.pert["drag_factor"]
+        self.nominal = _mocap_fed_vehicle(Vehicle)(scene.compile_model(sim), sim["vehicle"])
+        self.dist_true = np.asarray(self.pert["dist_true"], float)
+        self.map_x, self.map_y = _distortion_maps(self.pool.k, self.dist_true, self.pool.shape)
+
+    def rgb(self, rgb: np.ndarray) -> np.ndarray:
+        return cv2.remap(rgb, self.map_x, self.map_y, cv2.INTER_LINEAR)
+
+    def mask(self, m: np.ndarray) -> np.ndarray:
+        out = cv2.remap(m.astype(np.uint8), self.map_x, self.map_y, cv2.INTER_NEAREST)
+        return out.astype(bool)
+
+    def start(self) -> np.ndarray:
+        from coralplan.sim import scene
+
+        scene.apply_lighting(self.pool.model, self.row["lighting"])
+        cam_start = self.pool.start_camera(self.row["target"], int(self.row["seed"]))
+        self.pool.reset(self.row["target"], cam_start)
+        return cam_start
+
+    def initial_frame(self) -> np.ndarray:
+        return self.rgb(self.pool.render_rgb(self.row["turbidity"]))
+
+
+def twin_initial_frame(config: Mapping[str, Any], pair_id: str) -> np.ndarray:
+    """The twin's own on-board frame at the start pose (distorted, as its camera sees)."""
+    tw = _Twin(config, pair_id)
+    try:
+        tw.start()
+        return tw.initial_frame()
+    finally:
+        tw.pool.close()
+
+
+def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path: Path) -> None:
     """Run the twin for one pair and write its log folder `out` atomically."""
     import mujoco
 
     from coralplan.sim import episode as E
-    from coralplan.sim import scene
     from coralplan.sim.mapper import Pose
-    from coralplan.sim.vehicle import Reference, Vehicle, WaypointController
+    from coralplan.sim.vehicle import Reference, WaypointController
 
     sim = config["sim"]
-    twin = config["hardware"]["twin"]
-    pair = pair_row(config, pair_id)
-    row = episode_row(config, pair, pair["hw_episode_id"])
-    pert = draw_perturbation(twin, int(pair["seed"]) + int(pair_id.lstrip("P")))
+    tw = _Twin(config, pair_id)
+    twin, pair, row, pert = tw.twin, tw.pair, tw.row, tw.pert
+    pool, nominal = tw.pool, tw.nominal
     rng = np.random.default_rng(pert["noise_seed"])
-    name, planner = _load_planner(config, base_dir, adapters_dir)
-
-    # Plant: perturbed model; controller and trim: the nominal vehicle.
-    plant = {**sim, "vehicle": {**sim["vehicle"]}}
-    plant["vehicle"]["mass_kg"] = sim["vehicle"]["mass_kg"] * pert["mass_factor"]
-    plant["vehicle"]["current_mps"] = pert["current_mps"]
-    pool = E.PoolSim(plant)
-    pool.model.opt.density *= pert["drag_factor"]
-    nominal = _mocap_fed_vehicle(Vehicle)(scene.compile_model(sim), sim["vehicle"])
+    name = hwt.planner_spec(config)["name"]
+    plan = plan_of(plans_path, row["episode_id"])
     tid = row["target"]
     info = pool.targets[tid]
     shape = pool.shape
     k_true = pool.k
-    dist_true = np.asarray(pert["dist_true"], float)
-    map_x, map_y = _distortion_maps(k_true, dist_true, shape)
-    frame_rgb = lambda rgb: cv2.remap(rgb, map_x, map_y, cv2.INTER_LINEAR)  # noqa: E731
-    frame_mask = lambda m: cv2.remap(  # noqa: E731
-        m.astype(np.uint8), map_x, map_y, cv2.INTER_NEAREST
-    ).astype(bool)
+    dist_true = tw.dist_true
 
     try:
-        scene.apply_lighting(pool.model, row["lighting"])
-        cam_start = pool.start_camera(tid, int(row["seed"]))
-        pool.reset(tid, cam_start)
-        image0 = frame_rgb(pool.render_rgb(row["turbidity"]))
-        plan = _plan(planner, image0, row["task_text"])
+        cam_start = tw.start()
+        image0 = tw.initial_frame()
 
         # The mapper sees the target and the start pose through mocap noise.
         tpos, trot = _noisy_poses(info.pose.pos[None], info.pose.rot[None], twin, rng)
@@ -302,7 +397,7 @@ def emulate_pair(
             t = float(t_ref[k])
             if k % n_cam == 0:
                 frames.append(t)
-                masks.append(frame_mask(pool.observed_mask(tid)))
+                masks.append(tw.mask(pool.observed_mask(tid)))
             ref = Reference(
                 veh_ref[k], vel_ref[k], acc_ref[k], float(yaw_ref[k]), float(rate_ref[k])
             )

@@ -31,9 +31,21 @@ def config():
     return validate_config(cfg)
 
 
+def _plans(config, tmp_path):
+    """Initial frames and one batched (keyword) planner run, as the workflow does."""
+    frames = twin.write_frames(config, tmp_path / "frames")
+    plans = twin.plan_all(
+        config, tmp_path / "frames", tmp_path / "plans.parquet", tmp_path, tmp_path
+    )
+    assert list(plans["episode_id"]) == list(frames["episode_id"])
+    return tmp_path / "plans.parquet"
+
+
 def test_twin_log_is_readable_and_merges(config, tmp_path):
     folder = tmp_path / "hw-P001"
-    twin.emulate_pair(config, "P001", folder, tmp_path, tmp_path)
+    plans = _plans(config, tmp_path)
+    assert sorted(lf_ids(tmp_path / "frames")) == ["hw-P001", "simhw-P001"]
+    twin.emulate_pair(config, "P001", folder, plans)
     log = lf.read_log(folder)
     assert log.episode["platform"] == "hardware_emulated"
     assert log.manifest["requested_primitive"] == "patch" and log.labelled
@@ -50,6 +62,10 @@ def test_twin_log_is_readable_and_merges(config, tmp_path):
 
     assert np.median(frame_ious(scored)) > 0.6  # projected geometry lands on the target
     assert paired.hardware_label([meta["platform"]]) == "Emulated hardware (pool twin)"
+
+
+def lf_ids(frames_dir):
+    return sorted(p.stem for p in frames_dir.glob("*.png"))
 
 
 def test_perturbations_are_seeded_and_independent(config):
@@ -72,7 +88,9 @@ def test_counterpart_of_a_real_recording_starts_from_its_measured_layout(config,
     np.testing.assert_allclose(rel, [-1.0, 0.0, 0.0], atol=1e-9)  # 1 m in front of the target
     real = {**config, "hardware": {**config["hardware"], "logs_dir": str(tmp_path / "logs")}}
     out = tmp_path / "simhw-P001.parquet"
-    twin.simulate_counterpart(real, "P001", out, tmp_path, tmp_path)
+    plans = _plans(real, tmp_path)  # real logs: only the simulated side is planned
+    assert lf_ids(tmp_path / "frames") == ["simhw-P001"]
+    twin.simulate_counterpart(real, "P001", out, plans)
     meta = read_parquet_metadata(out)["episode"]
     assert meta["platform"] == "sim" and meta["layout_id"] == "L-T1-r1"
     assert meta["task_text"] == log.manifest["task_text"]

@@ -36,18 +36,64 @@ rule hardware_manifest:
         " --out {output} > {log} 2>&1"
 
 
+# One job renders every initial frame, one runs the planner batched over them
+# (loading the model once), then one job per episode executes its plan.
+rule hardware_frames:
+    input:
+        manifest="results/hardware/pairs.csv",
+        logs=hwt.real_log_folders(config),
+    output:
+        frames=hwt.frame_paths(config) if config["hardware"]["enabled"] else [],
+        index="results/hardware/frames/frames.parquet",
+    log:
+        "results/logs/hardware/frames.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=10,
+    params:
+        cfg=HW_JOB_JSON,
+    shell:
+        "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
+        " frames --config-json {params.cfg:q} --out-dir results/hardware/frames > {log} 2>&1"
+
+
+rule hardware_plans:
+    input:
+        frames=rules.hardware_frames.output.frames,
+        index="results/hardware/frames/frames.parquet",
+        planner=hwt.planner_files(config),
+    output:
+        "results/hardware/plans.parquet",
+    log:
+        "results/logs/hardware/plans.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: config["threads_per_job"]
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    params:
+        cfg=HW_JOB_JSON,
+    shell:
+        "python -m coralplan.hardware --threads {threads} plans --config-json {params.cfg:q}"
+        " --frames-dir results/hardware/frames --out {output} > {log} 2>&1"
+
+
 if not hwt.uses_real_logs(config):
 
     rule hardware_emulate:
         input:
-            planner=hwt.planner_files(config),
+            plans="results/hardware/plans.parquet",
         output:
             directory("results/hardware/logs/hw-{pair_id}"),
         log:
             "results/logs/hardware/emulate/{pair_id}.log",
         conda:
             "../envs/coralplan.yaml"
-        threads: config["threads_per_job"]
+        threads: 1
         resources:
             mem_mb=3000,
             runtime=20,
@@ -56,6 +102,7 @@ if not hwt.uses_real_logs(config):
         shell:
             "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
             " emulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id}"
+            " --plans {input.plans}"
             " --out {output} > {log} 2>&1"
 
 
@@ -82,7 +129,7 @@ rule hardware_merge:
 
 rule hardware_simulate:
     input:
-        planner=hwt.planner_files(config),
+        plans="results/hardware/plans.parquet",
         # Real recordings fix the counterpart's start pose (target-relative).
         log=hwt.real_log_input(config),
     output:
@@ -91,7 +138,7 @@ rule hardware_simulate:
         "results/logs/hardware/simulate/{pair_id}.log",
     conda:
         "../envs/coralplan.yaml"
-    threads: config["threads_per_job"]
+    threads: 1
     resources:
         mem_mb=3000,
         runtime=20,
@@ -100,6 +147,7 @@ rule hardware_simulate:
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
         " simulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id}"
+        " --plans {input.plans}"
         " --out {output} > {log} 2>&1"
 
 
