@@ -16,7 +16,6 @@ from __future__ import annotations
 import functools
 import itertools
 import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -383,17 +382,6 @@ def to_device(inputs: dict[str, torch.Tensor], model) -> dict[str, torch.Tensor]
     if "pixel_values" in out:
         out["pixel_values"] = out["pixel_values"].to(model.dtype)
     return out
-
-
-def pin_threads(n: int) -> None:
-    try:
-        from coralplan.runtime import pin_threads as shared_pin
-    except ImportError:  # the shared helper is not there yet
-        os.environ["OMP_NUM_THREADS"] = str(n)
-        os.environ["MKL_NUM_THREADS"] = str(n)
-        torch.set_num_threads(n)
-        return
-    shared_pin(n)
 
 
 def read_json(path: str | Path) -> Any:

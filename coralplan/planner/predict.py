@@ -41,8 +41,11 @@ def parsed_table(record_ids, raw_texts) -> pd.DataFrame:
         )
     frame = pd.DataFrame(rows, columns=list(PREDICTION_COLUMNS))
     frame["n_fields"] = frame["n_fields"].astype("int32")
-    for slot in vocab.PLAN_SLOTS:
-        frame[slot] = frame[slot].astype(object)
+    # Explicit string type: an all-null slot must not become a null-typed column.
+    for col in ("record_id", "raw_text", *vocab.PLAN_SLOTS):
+        frame[col] = frame[col].astype("string")
+    frame["accepted"] = frame["accepted"].astype(bool)
+    frame["executable"] = frame["executable"].astype(bool)
     return frame
 
 
