@@ -15,6 +15,7 @@ orbit sweep) rescore cheaply; `score_cached` equals `metrics.score_episode`
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow.parquet as pq
 
 from coralplan import io, vocab
 from coralplan.report import tables
@@ -45,10 +47,13 @@ class EpisodeCache:
 
 def load_episode(path: str | Path) -> EpisodeCache:
     path = Path(path)
-    meta = io.read_parquet_metadata(path).get("episode")
-    if meta is None:
+    # One read for frames and metadata (rescoring time is mostly file reading).
+    table = pq.read_table(path)
+    raw = (table.schema.metadata or {}).get(b"coralplan.episode")
+    if raw is None:
         raise ValueError(f"{path}: no 'coralplan.episode' metadata; not an episode log")
-    frames = io.read_parquet(path)
+    meta = json.loads(raw)
+    frames = table.to_pandas()
     scored = metrics.evaluated_frames(frames)
     return EpisodeCache(meta, scored, metrics.frame_ious(scored), len(frames))
 
