@@ -131,19 +131,18 @@ def _bare_object(text: str) -> dict | None:
 
 
 def _fields_from_object(obj: dict) -> dict[str, Any]:
-    """Slot -> raw value; descends one level when the plan is wrapped ({"plan": {...}})."""
-    found = {}
-    for key, value in obj.items():
-        slot = _slot_of_key(key)
-        if slot is not None and slot not in found:
-            found[slot] = value
-    if not found:
-        for value in obj.values():
-            if isinstance(value, dict):
-                inner = _fields_from_object(value)
-                if inner:
-                    return inner
-    return found
+    """Slot -> raw value from the object itself or one dict nested in it ({"plan": {...}}),
+    whichever names more slots (the outer one on a tie)."""
+    best: dict[str, Any] = {}
+    for candidate in [obj, *(v for v in obj.values() if isinstance(v, dict))]:
+        found: dict[str, Any] = {}
+        for key, value in candidate.items():
+            slot = _slot_of_key(key)
+            if slot is not None and slot not in found:
+                found[slot] = value
+        if len(found) > len(best):
+            best = found
+    return best
 
 
 @functools.cache

@@ -51,6 +51,11 @@ def test_bare_object_in_prose_and_wrapped_plan():
     assert plan.method == "bare" and plan.slots() == FULL
 
 
+def test_nested_plan_beats_a_stray_outer_key():
+    text = json.dumps({"task": "inspect", "plan": FULL})
+    assert parse_plan(text).slots() == FULL
+
+
 def test_regex_fallback_with_key_and_value_synonyms():
     text = "Primitive = Top-View; Viewpoint: nadir view, urgency: LOW, Task-Type: area mapping"
     plan = parse_plan(text)
