@@ -84,6 +84,11 @@ def planning_table(agg: pd.DataFrame, n_by_split: dict[str, int], seeds: list[in
         ),
         columns=["Setting", "Split", "Prim", "Exact", "Plan-F1"],
         colspec="@{}llccc@{}",
+        notes=[
+            "A prediction whose parse is not accepted (fewer than three recovered plan slots) "
+            "counts as wrong on every slot. Plan-F1 is the mean of the four slots' macro-F1 "
+            "(health excluded)."
+        ],
     )
     index = {(r.family, r.split): r for r in agg.itertuples()}
     for family, label, section, shade, bold, reported in LAYOUT:
