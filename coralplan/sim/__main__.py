@@ -119,7 +119,16 @@ def cmd_plans(args) -> None:
     from coralplan.planner.api import load_planner
 
     spec = json.loads(args.spec_json)
-    planner = load_planner(spec, args.base_dir, args.adapters_dir)
+    infer = json.loads(args.infer_json)
+    planner = load_planner(
+        spec,
+        args.base_dir,
+        args.adapters_dir,
+        constrained=infer["constrained"],
+        batch_size=infer["batch_size"],
+        max_new_tokens=infer["max_new_tokens"],
+        compute=infer.get("compute"),
+    )
     from coralplan.runtime import pin_threads
 
     pin_threads(_threads(config))  # torch may be imported now
@@ -247,7 +256,15 @@ def main(argv: list[str] | None = None) -> int:
     add("manifest", cmd_manifest, "out")
     add("frames", cmd_frames, "manifest", "scene", "out-dir")
     add(
-        "plans", cmd_plans, "manifest", "frames-dir", "spec-json", "base-dir", "adapters-dir", "out"
+        "plans",
+        cmd_plans,
+        "manifest",
+        "frames-dir",
+        "spec-json",
+        "infer-json",
+        "base-dir",
+        "adapters-dir",
+        "out",
     )
     add("episode", cmd_episode, "manifest", "scene", "plans", "episode", "planner", "out")
     add("score", cmd_score, "setting", "out", many=("logs",))

@@ -8,6 +8,16 @@ S_EPISODE_CFG = json.dumps(
     {"threads_per_job": THREADS, "sim": config["sim"]}, sort_keys=True
 )
 
+# The offline predictions' inference options, so sim plans decode the same way.
+S_INFER = json.dumps(
+    {
+        "constrained": config["planner"]["constrained"],
+        "compute": config["planner"]["compute"],
+        **config["planner"]["inference"],
+    },
+    sort_keys=True,
+)
+
 
 wildcard_constraints:
     planner=r"[A-Za-z0-9_-]+",
@@ -95,12 +105,13 @@ rule sim_plans:
     params:
         cfg=S_EPISODE_CFG,
         spec=lambda w: json.dumps(ST.planner_spec(config, w.planner), sort_keys=True),
+        infer=S_INFER,
         frames_dir=lambda w, input: os.path.dirname(input.frames[0]),
         base=S_PT.base_dir(config),
         adapters=S_PT.ADAPTERS_DIR,
     shell:
         "python -m coralplan.sim plans --threads {threads} --config-json {params.cfg:q} --manifest {input.manifest}"
-        " --frames-dir {params.frames_dir} --spec-json {params.spec:q} --base-dir {params.base}"
+        " --frames-dir {params.frames_dir} --spec-json {params.spec:q} --infer-json {params.infer:q} --base-dir {params.base}"
         " --adapters-dir {params.adapters} --out {output} > {log} 2>&1"
 
 
