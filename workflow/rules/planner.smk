@@ -96,7 +96,7 @@ rule planner_train:
             {**P_CFG["train"], "compute": P_CFG["compute"]}, sort_keys=True
         ),
         lora=json.dumps(P_CFG["lora"], sort_keys=True),
-        data_root=PT.data_root(config),
+        data_root=lambda wc: PT.data_root(config),
         out_dir=f"{PT.ADAPTERS_DIR}/{{setting}}/seed{{seed}}",
     shell:
         "python -m coralplan.planner --threads {threads} train --base-dir {input.base}"
@@ -127,11 +127,11 @@ rule planner_predict_full:
         mem_mb=P_CFG["resources"]["predict_mem_mb"],
         runtime=P_CFG["resources"]["predict_runtime"],
     params:
-        adapters_dir=PT.ADAPTERS_DIR,
-        splits_dir=PT.SPLITS_DIR,
-        out_root=P_DIR,
+        adapters_dir=lambda wc: PT.ADAPTERS_DIR,
+        splits_dir=lambda wc: PT.SPLITS_DIR,
+        out_root=lambda wc: P_DIR,
         infer=P_INFER,
-        data_root=PT.data_root(config),
+        data_root=lambda wc: PT.data_root(config),
         splits=" ".join(P_SPLITS),
         shuffles=" ".join(map(str, P_CFG["shuffle_seeds"])),
         cf=P_CFG["counterfactual"],
@@ -166,11 +166,11 @@ rule planner_predict:
         mem_mb=P_CFG["resources"]["predict_mem_mb"],
         runtime=P_CFG["resources"]["predict_runtime"],
     params:
-        adapters_dir=PT.ADAPTERS_DIR,
-        splits_dir=PT.SPLITS_DIR,
-        out_root=P_DIR,
+        adapters_dir=lambda wc: PT.ADAPTERS_DIR,
+        splits_dir=lambda wc: PT.SPLITS_DIR,
+        out_root=lambda wc: P_DIR,
         infer=P_INFER,
-        data_root=PT.data_root(config),
+        data_root=lambda wc: PT.data_root(config),
         splits=" ".join(P_SPLITS),
         cf=P_CFG["counterfactual"],
     shell:
@@ -202,9 +202,9 @@ rule planner_rules_predict:
         mem_mb=500,
         runtime=5,
     params:
-        adapters_dir=PT.ADAPTERS_DIR,
-        splits_dir=PT.SPLITS_DIR,
-        out_root=P_DIR,
+        adapters_dir=lambda wc: PT.ADAPTERS_DIR,
+        splits_dir=lambda wc: PT.SPLITS_DIR,
+        out_root=lambda wc: P_DIR,
         splits=" ".join(P_SPLITS),
     shell:
         "python -m coralplan.planner predict-rules --kind {wildcards.kind}"
@@ -226,8 +226,8 @@ rule planner_score:
         mem_mb=1000,
         runtime=5,
     params:
-        splits_dir=PT.SPLITS_DIR,
-        out_root=P_DIR,
+        splits_dir=lambda wc: PT.SPLITS_DIR,
+        out_root=lambda wc: P_DIR,
         cfg=P_TABLE_CFG,
     shell:
         "python -m coralplan.planner score --config-json {params.cfg:q}"
