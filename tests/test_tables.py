@@ -18,6 +18,8 @@ def test_formatters_round_as_printed():
     assert fmt_mean_sd(74.44, 1.06) == "74.4 ± 1.1"
     assert fmt_mean_sd(74.44, float("nan")) == "74.4"
     assert fmt_count(121, 144) == "84.0 (121/144)"
+    assert fmt_pct(39 / 48) == "81.3"  # 81.25: half up, as the paper prints it
+    assert fmt_pct(-0.00125, 2) == "-0.13"
 
 
 def test_tex_uses_booktabs_pm_and_escapes():

@@ -32,8 +32,21 @@ def test_a_single_target_builds_only_what_it_needs():
     assert "data_dhash" not in out
 
 
-@pytest.mark.parametrize("configfile", [None, "config/ci.yaml", "config/paper.yaml"])
+@pytest.mark.parametrize("configfile", [None, "config/ci.yaml"])
 def test_dry_run_of_every_profile(configfile):
     args = ["-n", "--quiet", "rules"] + (["--configfile", configfile] if configfile else [])
+    result = run_snakemake(*args)
+    assert result.returncode == 0, result.stderr[-2000:]
+
+
+def test_paper_profile_needs_the_base_model_folder(tmp_path):
+    missing = run_snakemake("-n", "--quiet", "rules", "--configfile", "config/paper.yaml")
+    assert missing.returncode != 0
+    assert "Qwen2.5-VL-7B-Instruct" in missing.stdout + missing.stderr
+    base = tmp_path / "Qwen2.5-VL-7B-Instruct"
+    base.mkdir()
+    local = tmp_path / "site.yaml"
+    local.write_text(f"planner:\n  base: {base}\n")
+    args = ["-n", "--quiet", "rules", "--configfile", "config/paper.yaml", str(local)]
     result = run_snakemake(*args)
     assert result.returncode == 0, result.stderr[-2000:]

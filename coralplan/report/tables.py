@@ -16,6 +16,7 @@ import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from decimal import ROUND_HALF_UP, Decimal
 from pathlib import Path
 from typing import Any
 
@@ -54,26 +55,40 @@ class Table:
         self.rows.append(Section(title, rule_before))
 
 
+def round_half_up(value: float, digits: int = 1) -> str:
+    """Round as printed tables do (half away from zero): 81.25 -> '81.3'.
+
+    Python's own formatting rounds the binary value half to even; the decimal
+    shortest representation of the float is rounded instead.
+    """
+    quantum = Decimal(1).scaleb(-digits)
+    return str(Decimal(repr(float(value))).quantize(quantum, rounding=ROUND_HALF_UP))
+
+
+def _missing(value: float | None) -> bool:
+    return value is None or (isinstance(value, float) and math.isnan(value))
+
+
 def fmt_pct(fraction: float, digits: int = 1) -> str:
     """A fraction as a percentage string, '--' when undefined."""
-    if fraction is None or (isinstance(fraction, float) and math.isnan(fraction)):
+    if _missing(fraction):
         return "--"
-    return f"{100.0 * fraction:.{digits}f}"
+    return round_half_up(100.0 * fraction, digits)
 
 
 def fmt_num(value: float, digits: int = 1) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
+    if _missing(value):
         return "--"
-    return f"{value:.{digits}f}"
+    return round_half_up(value, digits)
 
 
 def fmt_mean_sd(mean: float, sd: float | None, digits: int = 1) -> str:
     """'mean ± sd' (both already on the display scale); just the mean when sd is undefined."""
-    if mean is None or (isinstance(mean, float) and math.isnan(mean)):
+    if _missing(mean):
         return "--"
-    if sd is None or (isinstance(sd, float) and math.isnan(sd)):
-        return f"{mean:.{digits}f}"
-    return f"{mean:.{digits}f} ± {sd:.{digits}f}"
+    if _missing(sd):
+        return round_half_up(mean, digits)
+    return f"{round_half_up(mean, digits)} ± {round_half_up(sd, digits)}"
 
 
 def fmt_count(k: int, n: int, fraction_digits: int = 1) -> str:

@@ -45,7 +45,6 @@ FOUR_WAY = {
 TABLE_II_COLUMNS = ("O", "S", "O_given_S", "J")
 # Python formats binary floats half to even: 39/48 = 81.25 % prints 81.2, the
 # paper prints 81.3. fmt_pct (coralplan/report/tables.py) still does.
-HALF_CASES = {("survey", "S"), ("survey", "J")}
 
 
 @pytest.mark.parametrize("group", FOUR_WAY)
@@ -71,22 +70,8 @@ def test_table_ii_rates_paper_rounding(group, column):
     assert round_half_up(100 * rates[column], 1) == published(f"t2.{group}.{column}")
 
 
-@pytest.mark.parametrize(
-    "group,column",
-    [
-        pytest.param(
-            g,
-            c,
-            marks=pytest.mark.xfail(
-                strict=True, reason="fmt_pct rounds half to even (81.25 -> 81.2); paper 81.3"
-            )
-            if (g, c) in HALF_CASES
-            else (),
-        )
-        for g in FOUR_WAY
-        for c in TABLE_II_COLUMNS
-    ],
-)
+@pytest.mark.parametrize("group", FOUR_WAY)
+@pytest.mark.parametrize("column", TABLE_II_COLUMNS)
 def test_table_ii_rates_table_writer(group, column):
     """The table writer's own formatter prints what the paper prints."""
     rates = metrics.rates_from_four_way(FOUR_WAY[group])
