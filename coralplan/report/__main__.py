@@ -62,6 +62,12 @@ def _hardware_label(paired_path: str) -> str:
     return figures.hardware_label(frame["hw_platform"].tolist())
 
 
+def _save(fig, args: argparse.Namespace, config: dict) -> None:
+    prov = provenance(config)
+    text = f"coralplan; config {prov['config_hash']}; data: {prov['data_source']}"
+    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"], description=text)
+
+
 def cmd_orbit(args: argparse.Namespace) -> None:
     config = json.loads(args.config_json)
     min_span = config["scoring"]["orbit_min_span_deg"]
@@ -77,7 +83,7 @@ def cmd_orbit(args: argparse.Namespace) -> None:
         raise SystemExit(f"{path}: no 'coralplan.episode' metadata")
     log.info("orbit sweep of episode %s", episode_id)
     fig = figures.orbit_sweep(read_parquet(path), episode, min_span)
-    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
+    _save(fig, args, config)
 
 
 def cmd_kc(args: argparse.Namespace) -> None:
@@ -86,7 +92,7 @@ def cmd_kc(args: argparse.Namespace) -> None:
     fig = figures.kc_panel(
         cohorts["paired_sim"], cohorts["paired_hardware"], _hardware_label(args.paired)
     )
-    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
+    _save(fig, args, config)
 
 
 def cmd_sensitivity(args: argparse.Namespace) -> None:
@@ -95,13 +101,13 @@ def cmd_sensitivity(args: argparse.Namespace) -> None:
     order = compare.settings_by_tightness(config["scoring"]["settings"])
     frames = {s: read_parquet(scores[s]) for s in order}
     fig = figures.sensitivity(frames, config["scoring"]["settings"])
-    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
+    _save(fig, args, config)
 
 
 def cmd_conditions(args: argparse.Namespace) -> None:
     config = json.loads(args.config_json)
     fig = figures.completion_by_condition(read_parquet(args.scores))
-    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
+    _save(fig, args, config)
 
 
 def cmd_confusion(args: argparse.Namespace) -> None:
@@ -122,7 +128,7 @@ def cmd_confusion(args: argparse.Namespace) -> None:
         primitive = pred["primitive"].where(pred["accepted"].astype(bool))
         panels[split] = (ref["primitive"], primitive.reindex(ref.index).astype(object))
     fig = figures.confusion_matrices(panels, cfg["model"])
-    figures.save_figure(fig, args.out, dpi=config["report"]["dpi"])
+    _save(fig, args, config)
 
 
 def main(argv: list[str] | None = None) -> None:

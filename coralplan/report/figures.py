@@ -64,8 +64,14 @@ def _need(frame: pd.DataFrame, columns: Sequence[str], what: str) -> None:
         raise FigureInputError(f"{what}: no rows")
 
 
-def save_figure(fig: Figure, paths: Sequence[str | Path], dpi: int = 200) -> list[Path]:
-    """Write the figure to each path (format from the suffix: .png or .pdf), atomically."""
+def save_figure(
+    fig: Figure, paths: Sequence[str | Path], dpi: int = 200, description: str | None = None
+) -> list[Path]:
+    """Write the figure to each path (format from the suffix: .png or .pdf), atomically.
+
+    `description` (provenance: config hash, data source) goes into the PNG
+    `Description` and the PDF `Subject` field.
+    """
     out = []
     for path in map(Path, paths):
         fmt = path.suffix.lstrip(".")
@@ -73,6 +79,8 @@ def save_figure(fig: Figure, paths: Sequence[str | Path], dpi: int = 200) -> lis
             raise ValueError(f"{path}: figure format must be one of {FORMATS}")
         # No wall-clock metadata: the same figure gives the same bytes.
         meta = {"Software": None} if fmt == "png" else {"CreationDate": None, "ModDate": None}
+        if description:
+            meta["Description" if fmt == "png" else "Subject"] = description
         with atomic_path(path, suffix=f".{fmt}") as tmp:
             fig.savefig(tmp, format=fmt, dpi=dpi, metadata=meta)
         out.append(path)
