@@ -101,4 +101,14 @@ if [ "$state" != idle ]; then
     tail -n 20 "$SLURM_LOG_DIR"/*.log >&2 || true
     die "node $SLURM_NODE not idle after ${timeout_s}s (state: '${state:-none}')"
 fi
+# Loopback only: no TCP socket of our daemons may listen on another address.
+if command -v ss >/dev/null 2>&1; then
+    pids="$(cat "$SLURMCTLD_PID" "$SLURMD_PID" "$MUNGE_PID" | paste -sd '|')"
+    exposed=$(ss -H -ltnp 2>/dev/null | grep -E "pid=($pids)," | awk '{print $4}' \
+        | grep -v -E '^(127\.[0-9.]+|\[::1\]):[0-9]+$' || true)
+    if [ -n "$exposed" ]; then
+        bash "$here/stop.sh" >&2 || true
+        die "a daemon listens beyond loopback ($exposed); stopped the cluster"
+    fi
+fi
 echo "slurm/start: node $SLURM_NODE idle after $(( SECONDS - t0 ))s ($cpus CPUs, ${mem_mb} MB); state in $SLURM_STATE_DIR"
