@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import functools
 import math
-from decimal import ROUND_HALF_UP, Decimal
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -17,6 +16,7 @@ from typing import Any
 import yaml
 
 from coralplan.paths import RESOURCES
+from coralplan.report.tables import round_half_up as tables_round_half_up
 
 PUBLISHED_PATH = RESOURCES / "paper" / "published.yaml"
 _NUMBER_KEYS = {"id", "where", "value", "unit", "digits", "measure"}
@@ -68,21 +68,15 @@ def load_published(path: str | Path | None = None) -> dict[str, Any]:
     return {"numbers": numbers, "claims": claims, "paper": raw.get("paper", "")}
 
 
-def round_half_up(value: float | Fraction | int, digits: int) -> str:
-    """`value` printed with `digits` decimals, halves rounded up (39/48 -> '81.3').
+def round_half_up(value: float | Fraction | int | None, digits: int) -> str:
+    """`value` printed with `digits` decimals, halves rounded up (39/48 -> '81.3'), '--' if undefined.
 
-    Python's own formatting rounds binary floats half to even (81.25 -> '81.2'),
-    which is not how the paper rounds.
+    The rounding itself is the table writer's (`coralplan.report.tables.round_half_up`),
+    so tables and the comparison round alike; exact fractions k/n are accepted.
     """
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+    if value is None or not math.isfinite(float(value)):
         return "--"
-    dec = (
-        Decimal(value.numerator) / Decimal(value.denominator)
-        if isinstance(value, Fraction)
-        else Decimal(repr(float(value)))
-    )
-    quantum = Decimal(1).scaleb(-digits)
-    return str(dec.quantize(quantum, rounding=ROUND_HALF_UP))
+    return tables_round_half_up(float(value), digits)
 
 
 def format_value(value: float | int, digits: int) -> str:

@@ -43,8 +43,6 @@ FOUR_WAY = {
     "overall": (97, 14, 24, 9),
 }
 TABLE_II_COLUMNS = ("O", "S", "O_given_S", "J")
-# Python formats binary floats half to even: 39/48 = 81.25 % prints 81.2, the
-# paper prints 81.3. fmt_pct (coralplan/report/tables.py) still does.
 
 
 @pytest.mark.parametrize("group", FOUR_WAY)
