@@ -28,10 +28,10 @@ default-resources:
 
 # The planner-loading rules: training (planner_train, 12-h limit and 64 GB from
 # planner.resources in config/paper.yaml), inference (planner_predict_full,
-# planner_predict; 4 h, 32 GB), the batched planning pass over the simulation
-# suite (sim_plans) and the hardware twin's planning (hardware_emulate,
-# hardware_simulate: one 7B load per pair). Qwen2.5-VL-7B has about 8 B
-# parameters, ~17 GB of weights in bf16; LoRA training at batch 8 adds
+# planner_predict; 4 h, 32 GB) and the two batched planning passes, over the
+# simulation suite (sim_plans) and over the 36 hardware pairs (hardware_plans).
+# Episode, twin and merge jobs only read the plans: CPU, as declared.
+# Qwen2.5-VL-7B has about 8 B parameters, ~17 GB of weights in bf16; LoRA training at batch 8 adds
 # activations on top (not measured here: a 40 GB card may need a smaller
 # planner.train.batch_size, an 80 GB card leaves room).
 # `gres: "gpu:1"` -> sbatch --gres=gpu:1 (use "gpu:<type>:1" to pin a model);
@@ -52,13 +52,8 @@ set-resources:
     mem_mb: 32000
     runtime: 240
     # slurm_partition: "<gpu partition>"   # SITE
-  hardware_emulate:
+  hardware_plans:
     gres: "gpu:1"
     mem_mb: 32000
-    runtime: 60
-    # slurm_partition: "<gpu partition>"   # SITE
-  hardware_simulate:
-    gres: "gpu:1"
-    mem_mb: 32000
-    runtime: 60
+    runtime: 120
     # slurm_partition: "<gpu partition>"   # SITE
