@@ -226,11 +226,11 @@ def _scores_measure(m: Mapping[str, Any], inputs: Inputs) -> Value:
     if stat == "mean_pct":
         col = _column(frame, metric, name).astype(float)
         return Value(100.0 * col.mean() if len(col) else float("nan"))
-    if stat in ("min", "max"):
+    if stat in ("min", "max", "median"):
         col = _column(frame, metric, name).astype(float)
         if col.empty:
             return Value(float("nan"))
-        return Value(float(col.min() if stat == "min" else col.max()))
+        return Value(float(getattr(col, stat)()))
     if stat in ("group_min", "group_max"):
         by = _column(frame, m["by"], name)
         counts = _column(frame, metric, name).astype(int).groupby(by).sum()
@@ -252,7 +252,9 @@ def _same(a: pd.Series, b: pd.Series) -> pd.Series:
 
 
 def _paired_measure(m: Mapping[str, Any], inputs: Inputs) -> Value:
-    pairs = inputs.pairs()
+    pairs = _filter(inputs.pairs(), m.get("pair_where"), "paired scores")
+    if m.get("stat") == "count" and "metric" not in m:
+        return Value(float(len(pairs)))
     if m.get("where") == "action_matched":
         pairs = pairs[_same(pairs["executed_primitive_sim"], pairs["executed_primitive_hw"])]
     metric = m["metric"]
@@ -336,6 +338,8 @@ def _config_measure(m: Mapping[str, Any], inputs: Inputs) -> Value:
         if not isinstance(node, Mapping) or part not in node:
             raise Unavailable(f"config has no key {'.'.join(map(str, m['key']))}")
         node = node[part]
+    if m.get("stat") == "length":
+        return Value(float(len(node)))
     return Value(float(node))
 
 

@@ -41,6 +41,9 @@ def load_published(path: str | Path | None = None) -> dict[str, Any]:
         unknown = entry.keys() - _NUMBER_KEYS - _OPTIONAL_KEYS
         if missing or unknown:
             raise PublishedError(f"{where}: missing {sorted(missing)}, unknown {sorted(unknown)}")
+        # an unquoted comma in a YAML flow mapping silently splits a value
+        if set(entry["where"]) - {"table", "row", "column", "split"}:
+            raise PublishedError(f"{where}: unknown keys in 'where' {sorted(entry['where'])}")
         if entry["id"] in numbers:
             raise PublishedError(f"{where}: duplicate id")
         if ("k" in entry) != ("n" in entry):

@@ -24,7 +24,8 @@
 #             min / max (of a column), kc (K/C four-way cell), wilson_low /
 #             wilson_high (95 % Wilson bounds of the rate, percent),
 #             group_min / group_max (min / max over groups `by` of the count)
-#   paired  - the paired cohort joined pair by pair (sim vs hardware): stat
+#   paired  - the paired cohort joined pair by pair (sim vs hardware), rows
+#             filtered by `pair_where` (columns suffixed _sim / _hw): stat
 #             agreement (percent of matching verdicts of `metric`, `where`
 #             restricting pairs), count of a joint cell (`cell`)
 #   planner - results/planner/scores.parquet: setting, split, metric, stat mean | sd
@@ -32,7 +33,8 @@
 #   records - results/data/records.parquet row counts (where source/health/complete)
 #   dhash   - results/data/dhash.parquet: pairs_train_test, pairs_val_test,
 #             pairs_total, min_distance, n_near_duplicates
-#   config  - the resolved config value at `key` (the thresholds it ran on)
+#   config  - the resolved config value at `key` (the thresholds it ran on;
+#             stat length: the number of items of a list)
 #   splits stat share: percent of the split's rows matching `where`;
 #   group_min_max: the per-group count when all groups are equal
 paper: "CoralPlan: Observation Skill Selection and Execution for Underwater Robotic Inspection"
@@ -120,18 +122,21 @@ numbers:
 - {id: text.exec.orbit_group.non_orbit_completions.patch, where: {table: "text Sec. VI-C (Threshold sensitivity)", row: Orbit group, column: completed patch executions}, value: 2, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit, executed_primitive: patch, O: 1}, stat: count}}
 - {id: text.exec.orbit_group.non_orbit_completions.survey, where: {table: "text Sec. VI-C (Threshold sensitivity)", row: Orbit group, column: completed survey executions}, value: 3, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit, executed_primitive: survey, O: 1}, stat: count}}
 - {id: text.exec.matched_incomplete_orbit, where: {table: "text Sec. VII (Conclusion)", row: "S=1, O=0", column: executed orbit}, value: 14, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {S: 1, O: 0, executed_primitive: orbit}, stat: count}}
-- {id: text.exec.orbit_group.turbidity_min, where: {table: "text Sec. VI-C", row: Orbit group, column: completions per turbidity level (min, of 12)}, value: 6, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: turbidity, stat: group_min}}
-- {id: text.exec.orbit_group.turbidity_max, where: {table: "text Sec. VI-C", row: Orbit group, column: completions per turbidity level (max, of 12)}, value: 7, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: turbidity, stat: group_max}}
-- {id: text.exec.orbit_group.lighting_min, where: {table: "text Sec. VI-C", row: Orbit group, column: completions per lighting level (min, of 16)}, value: 7, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: lighting, stat: group_min}}
-- {id: text.exec.orbit_group.lighting_max, where: {table: "text Sec. VI-C", row: Orbit group, column: completions per lighting level (max, of 16)}, value: 9, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: lighting, stat: group_max}}
-- {id: text.exec.orbit_group.target_min, where: {table: "text Sec. VI-C", row: Orbit group, column: completions per target (min, of 12)}, value: 0, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: target, stat: group_min}}
-- {id: text.exec.orbit_group.target_max, where: {table: "text Sec. VI-C", row: Orbit group, column: completions per target (max, of 12)}, value: 12, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: target, stat: group_max}}
+- {id: text.exec.orbit_group.turbidity_min, where: {table: "text Sec. VI-C", row: Orbit group, column: "completions per turbidity level (min, of 12)"}, value: 6, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: turbidity, stat: group_min}}
+- {id: text.exec.orbit_group.turbidity_max, where: {table: "text Sec. VI-C", row: Orbit group, column: "completions per turbidity level (max, of 12)"}, value: 7, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: turbidity, stat: group_max}}
+- {id: text.exec.orbit_group.lighting_min, where: {table: "text Sec. VI-C", row: Orbit group, column: "completions per lighting level (min, of 16)"}, value: 7, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: lighting, stat: group_min}}
+- {id: text.exec.orbit_group.lighting_max, where: {table: "text Sec. VI-C", row: Orbit group, column: "completions per lighting level (max, of 16)"}, value: 9, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: lighting, stat: group_max}}
+- {id: text.exec.orbit_group.target_min, where: {table: "text Sec. VI-C", row: Orbit group, column: "completions per target (min, of 12)"}, value: 0, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: target, stat: group_min}}
+- {id: text.exec.orbit_group.target_max, where: {table: "text Sec. VI-C", row: Orbit group, column: "completions per target (max, of 12)"}, value: 12, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit}, metric: O, by: target, stat: group_max}}
 - {id: text.exec.orbit_group.non_orbit_K_min, where: {table: "text Sec. VI-C (Threshold sensitivity)", row: Orbit group non-orbit completions, column: K (min)}, value: 0.946, unit: ratio, digits: 3, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit, executed_primitive: [patch, survey], O: 1}, metric: K, stat: min}}
 - {id: text.exec.orbit_group.non_orbit_K_max, where: {table: "text Sec. VI-C (Threshold sensitivity)", row: Orbit group non-orbit completions, column: K (max)}, value: 0.991, unit: ratio, digits: 3, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit, executed_primitive: [patch, survey], O: 1}, metric: K, stat: max}}
 - {id: text.exec.orbit_group.patch_hold_strict_min, where: {table: "text Sec. VI-C (Threshold sensitivity)", row: Orbit group patch completions, column: "hold ratio at eps_p=0.02 (min)"}, value: 0.958, unit: ratio, digits: 3, measure: {source: scores, cohort: factorial, setting: Strict, where: {reference_primitive: orbit, executed_primitive: patch, keeping_pass: true}, metric: coverage_measure, stat: min}}
 - {id: text.exec.orbit_group.patch_hold_strict_max, where: {table: "text Sec. VI-C (Threshold sensitivity)", row: Orbit group patch completions, column: "hold ratio at eps_p=0.02 (max)"}, value: 0.971, unit: ratio, digits: 3, measure: {source: scores, cohort: factorial, setting: Strict, where: {reference_primitive: orbit, executed_primitive: patch, keeping_pass: true}, metric: coverage_measure, stat: max}}
 - {id: text.exec.orbit_group.survey_span_min, where: {table: "text Sec. VI-C (Threshold sensitivity)", row: Orbit group survey completions, column: survey span (min)}, value: 4.083, unit: metres, digits: 3, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit, executed_primitive: survey, O: 1}, metric: coverage_measure, stat: min}}
 - {id: text.exec.orbit_group.survey_span_max, where: {table: "text Sec. VI-C (Threshold sensitivity)", row: Orbit group survey completions, column: survey span (max)}, value: 4.356, unit: metres, digits: 3, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit, executed_primitive: survey, O: 1}, metric: coverage_measure, stat: max}}
+- {id: text.exec.orbit_group.survey_span_median, where: {table: "text Sec. VI-C (Threshold sensitivity)", row: Orbit group survey completions, column: survey span (middle of three)}, value: 4.214, unit: metres, digits: 3, measure: {source: scores, cohort: factorial, where: {reference_primitive: orbit, executed_primitive: survey, O: 1}, metric: coverage_measure, stat: median}}
+- {id: text.exec.mismatched_completions_patch_survey, where: {table: "text Sec. VI-C", row: patch and survey groups, column: "(S=0,O=1)"}, value: 19, unit: count, digits: 0, measure: {source: scores, cohort: factorial, where: {reference_primitive: [patch, survey], S: 0, O: 1}, stat: count}}
+- {id: text.exec.unlabelled_recordings, where: {table: "text Sec. V-C", row: recordings outside the factorial design, column: count}, value: 3, unit: count, digits: 0, measure: {source: config, key: [sim, unlabelled, count]}}
 - {id: text.teaser.orbit_sweep_deg, where: {table: "Fig. 1 caption", row: reported orbit episode, column: target-relative sweep}, value: 132, unit: degrees, digits: 0, measure: null, note: "one specific hardware-log episode (K=1, 18 deg short of 150); the reproduction's orbit-sweep figure shows its own episode instead"}
 
 # ---------------------------------------------------------------- Table III
@@ -169,7 +174,9 @@ numbers:
 
 # ---------------------------------------------------------------- Table IV
 # 36 matched simulation-hardware pairs; "Physical ROV" is the hardware cohort.
+- {id: t4.n, where: {table: IV, row: pairs, column: n}, value: 36, unit: count, digits: 0, measure: {source: scores, cohort: paired_sim, stat: count}}
 - {id: t4.keeping.sim, where: {table: IV, row: Target keeping, column: Simulation}, value: 97.2, unit: percent, digits: 1, k: 35, n: 36, counts_from: table, measure: {source: scores, cohort: paired_sim, metric: keeping_pass, stat: rate}}
+
 - {id: t4.keeping.hw, where: {table: IV, row: Target keeping, column: Physical ROV}, value: 94.4, unit: percent, digits: 1, k: 34, n: 36, counts_from: table, measure: {source: scores, cohort: paired_hardware, metric: keeping_pass, stat: rate}}
 - {id: t4.keeping.agree, where: {table: IV, row: Target keeping, column: Agreement}, value: 97.2, unit: percent, digits: 1, k: 35, n: 36, counts_from: table, measure: {source: paired, metric: keeping_pass, stat: agreement}}
 - {id: t4.coverage.sim, where: {table: IV, row: Coverage pass, column: Simulation}, value: 86.1, unit: percent, digits: 1, k: 31, n: 36, counts_from: table, measure: {source: scores, cohort: paired_sim, metric: coverage_pass, stat: rate}}
@@ -212,6 +219,8 @@ numbers:
 - {id: text.paired.wilson.sim.J.high, where: {table: "text Sec. VI-D", row: simulation J, column: Wilson 95% high}, value: 82.0, unit: percent, digits: 1, k: 25, n: 36, counts_from: table, measure: {source: scores, cohort: paired_sim, metric: J, stat: wilson_high}}
 - {id: text.paired.predicted_agree, where: {table: "text Sec. VI-D", row: all pairs, column: predicted primitive agreement}, value: 88.9, unit: percent, digits: 1, k: 32, n: 36, counts_from: "text Sec. VI-D", measure: {source: paired, metric: predicted_primitive, stat: agreement}}
 - {id: text.paired.executed_agree, where: {table: "text Sec. VI-D", row: all pairs, column: executed primitive agreement}, value: 88.9, unit: percent, digits: 1, k: 32, n: 36, counts_from: "text Sec. VI-D", measure: {source: paired, metric: executed_primitive, stat: agreement}}
+- {id: text.paired.sim_patch_hw_survey, where: {table: "text Sec. VI-D", row: action-differing pairs, column: "simulation patch, hardware survey"}, value: 3, unit: count, digits: 0, measure: {source: paired, pair_where: {executed_primitive_sim: patch, executed_primitive_hw: survey}, stat: count}}
+- {id: text.paired.sim_survey_hw_patch, where: {table: "text Sec. VI-D", row: action-differing pairs, column: "simulation survey, hardware patch"}, value: 1, unit: count, digits: 0, measure: {source: paired, pair_where: {executed_primitive_sim: survey, executed_primitive_hw: patch}, stat: count}}
 - {id: text.paired.O_both, where: {table: "text Sec. VI-D", row: observation verdicts, column: complete on both}, value: 28, unit: count, digits: 0, measure: {source: paired, metric: O, cell: both, stat: count}}
 - {id: text.paired.O_sim_only, where: {table: "text Sec. VI-D", row: observation verdicts, column: complete only in simulation}, value: 2, unit: count, digits: 0, measure: {source: paired, metric: O, cell: sim_only, stat: count}}
 - {id: text.paired.O_hw_only, where: {table: "text Sec. VI-D", row: observation verdicts, column: complete only on hardware}, value: 0, unit: count, digits: 0, measure: {source: paired, metric: O, cell: hw_only, stat: count}}
@@ -243,6 +252,11 @@ numbers:
 - {id: data.wild.severe_bleaching, where: {table: "text Sec. III-C", row: wild complete, column: severe}, value: 2, unit: records, digits: 0, measure: {source: splits, split: wild, where: {health: severe_bleaching}, stat: count}}
 - {id: data.wild.dead, where: {table: "text Sec. III-C", row: wild complete, column: dead}, value: 9, unit: records, digits: 0, measure: {source: splits, split: wild, where: {health: dead}, stat: count}}
 - {id: data.balanced.total, where: {table: "text Sec. III-C", row: balanced subset, column: records}, value: 1792, unit: records, digits: 0, measure: {source: splits, split: [train, val, test], stat: count}}
+- {id: data.balanced.per_class, where: {table: "text Sec. III-C", row: balanced subset, column: records per health class}, value: 448, unit: records, digits: 0, measure: {source: splits, split: [train, val, test], by: health, stat: group_min_max}}
+- {id: data.split.seed, where: {table: "text Sec. III-C", row: stratified split, column: seed}, value: 42, unit: seed, digits: 0, measure: {source: config, key: [data, split, seed]}}
+- {id: data.split.fraction_train, where: {table: "text Sec. III-C", row: stratified split, column: train fraction (80/10/10)}, value: 0.8, unit: ratio, digits: 1, measure: {source: config, key: [data, split, fractions, train]}}
+- {id: data.split.fraction_val, where: {table: "text Sec. III-C", row: stratified split, column: validation fraction}, value: 0.1, unit: ratio, digits: 1, measure: {source: config, key: [data, split, fractions, val]}}
+- {id: data.split.fraction_test, where: {table: "text Sec. III-C", row: stratified split, column: test fraction}, value: 0.1, unit: ratio, digits: 1, measure: {source: config, key: [data, split, fractions, test]}}
 - {id: data.split.train, where: {table: "text Sec. III-C", row: train, column: records}, value: 1432, unit: records, digits: 0, measure: {source: splits, split: train, stat: count}}
 - {id: data.split.val, where: {table: "text Sec. III-C", row: val, column: records}, value: 180, unit: records, digits: 0, measure: {source: splits, split: val, stat: count}}
 - {id: data.split.test, where: {table: "text Sec. III-C", row: test, column: records}, value: 180, unit: records, digits: 0, measure: {source: splits, split: test, stat: count}}
@@ -258,7 +272,17 @@ numbers:
 - {id: data.dhash.pairs_total, where: {table: "text Sec. III-C", row: dHash, column: pairs in total}, value: 290160, unit: pairs, digits: 0, measure: {source: dhash, stat: pairs_total}}
 - {id: data.dhash.min_distance, where: {table: "text Sec. III-C", row: dHash, column: minimum Hamming distance}, value: 6, unit: bits, digits: 0, measure: {source: dhash, stat: min_distance}}
 - {id: data.dhash.near_duplicates, where: {table: "text Sec. III-C", row: dHash, column: pairs with distance <= 5}, value: 0, unit: pairs, digits: 0, measure: {source: dhash, stat: n_near_duplicates}}
+- {id: data.dhash.near_duplicate_limit, where: {table: "text Sec. III-C", row: dHash, column: near-duplicate criterion (distance <=)}, value: 5, unit: bits, digits: 0, measure: {source: config, key: [data, dhash, near_duplicate_max_distance]}}
 - {id: data.human_quality, where: {table: "text Sec. III-C", row: human assessment (100 records), column: mean quality (of 5)}, value: 4.4, unit: score, digits: 1, measure: null, note: "a human audit of GPT-4o annotations; not a computational step the workflow can repeat"}
+
+# ---------------------------------------------------------------- planner recipe (Sec. IV-B)
+# The paper's adaptation recipe, compared with the config that ran (the tiny
+# default profile deliberately differs; config/paper.yaml follows the paper).
+- {id: recipe.lora_rank, where: {table: "text Sec. IV-B", row: LoRA, column: rank}, value: 16, unit: count, digits: 0, measure: {source: config, key: [planner, lora, r]}}
+- {id: recipe.lora_alpha, where: {table: "text Sec. IV-B", row: LoRA, column: alpha}, value: 32, unit: count, digits: 0, measure: {source: config, key: [planner, lora, alpha]}}
+- {id: recipe.learning_rate, where: {table: "text Sec. IV-B", row: LoRA, column: learning rate}, value: 0.0001, unit: per step, digits: 4, measure: {source: config, key: [planner, train, lr]}}
+- {id: recipe.epochs, where: {table: "text Sec. IV-B", row: LoRA, column: epochs}, value: 5, unit: count, digits: 0, measure: {source: config, key: [planner, train, epochs]}}
+- {id: recipe.training_seeds, where: {table: "text Sec. IV-B", row: "training seeds (42, 43, 44)", column: number}, value: 3, unit: count, digits: 0, measure: {source: config, key: [planner, seeds], stat: length}}
 
 # ---------------------------------------------------------------- qualitative claims
 # Each is checked from the reproduction's own numbers by the named check in

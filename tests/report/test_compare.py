@@ -292,3 +292,26 @@ def test_sensitivity_claim(config):
         {"orbit": (20, 14, 5, 9), "patch": (48, 0, 0, 0), "survey": (48, 0, 0, 0)}
     ).assign(O=1)
     assert compare.CLAIM_CHECKS["sensitivity_monotone"](inputs)[0] == compare.NOT_SUPPORTED
+
+
+def test_median_pair_filter_and_config_length(config):
+    inputs = inputs_with(config, factorial(), paired())
+    pairs = compare.measure(
+        {"source": "paired", "pair_where": {"executed_primitive_sim": "patch",
+         "executed_primitive_hw": "survey"}, "stat": "count"}, inputs
+    )  # fmt: skip
+    assert pairs.value == 1
+    scores = factorial().assign(coverage_measure=np.arange(144, dtype=float))
+    inputs.scores[("factorial", "Main")] = scores
+    median = compare.measure(
+        {"source": "scores", "cohort": "factorial", "where": {"reference_primitive": "orbit"},
+         "metric": "coverage_measure", "stat": "median"}, inputs
+    )  # fmt: skip
+    assert median.value == pytest.approx(23.5)
+    cfg = {**config, "planner": {"seeds": [42, 43, 44]}}
+    length = compare.measure(
+        {"source": "config", "key": ["planner", "seeds"], "stat": "length"}, compare.Inputs(cfg)
+    )
+    assert length.value == 3
+    with pytest.raises(compare.Unavailable, match="no key"):
+        compare.measure({"source": "config", "key": ["nothing", "here"]}, compare.Inputs(cfg))
