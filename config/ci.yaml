@@ -26,9 +26,9 @@ sim:
   lighting: [ambient]
   camera: {width: 80, height: 60, rate_hz: 4.0}
   mapper:
-    orbit: {speed_mps: 0.5}
+    orbit: {speed_mps: 0.4}
     patch: {hold_s: 3.0}
-    survey: {length_m: 2.0, speed_mps: 0.5}
+    survey: {speed_mps: 0.6}
   episode: {tail_s: 0.5, idle_s: 3.0}
   unlabelled: {count: 1}
 

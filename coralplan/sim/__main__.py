@@ -181,9 +181,6 @@ def cmd_score(args) -> None:
     write_parquet(
         args.out, scores, metadata={"scoring": {"setting": args.setting, "n": len(scores)}}
     )
-    if args.unlabelled_out:
-        prov = rescore.table_provenance(config, source=args.out, note="excluded from all analyses")
-        rescore.write_csv(args.unlabelled_out, rescore.unlabelled_listing(unlabelled), prov)
     log.info(
         "%s: %d episodes scored, %d unlabelled excluded", args.setting, len(scores), len(unlabelled)
     )
