@@ -73,18 +73,14 @@ def main() -> None:
     os.environ["OMP_NUM_THREADS"] = str(config["threads_per_job"])
 
     from coralplan.hardware import targets, twin
-    from coralplan.hardware.merge import MergeSettings, merge_folder
+    from coralplan.hardware.merge import merge_folder
     from coralplan.hardware.paired import score_pairs
     from coralplan.scoring.metrics import Criteria
 
     manifest = targets.pair_manifest(config)
     pair_ids = manifest["pair_id"].tolist()[: args.pairs]
     dirs = targets.planner_dirs(config)
-    settings = MergeSettings(
-        sync_tolerance_s=config["hardware"]["sync"]["tolerance_s"],
-        max_sync_spread_s=config["hardware"]["sync"]["max_spread_s"],
-        transient_s=twin.transient_s(config),
-    )
+    settings = twin.merge_settings(config)
     t_twin, t_merge, frames, samples = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

@@ -14,14 +14,9 @@ log = logging.getLogger("coralplan.hardware")
 
 
 def _merge_settings(cfg: dict):
-    from coralplan.hardware.merge import MergeSettings
-    from coralplan.hardware.twin import transient_s
+    from coralplan.hardware.twin import merge_settings
 
-    return MergeSettings(
-        sync_tolerance_s=cfg["hardware"]["sync"]["tolerance_s"],
-        max_sync_spread_s=cfg["hardware"]["sync"]["max_spread_s"],
-        transient_s=transient_s(cfg),
-    )
+    return merge_settings(cfg)
 
 
 def cmd_manifest(args: argparse.Namespace) -> None:

@@ -61,6 +61,7 @@ class MergeSettings:
     sync_tolerance_s: float = 0.010
     transient_s: float = 1.0
     max_sync_spread_s: float = 0.005  # sync events disagreeing by more than this: error
+    ref_supersample: int = 1  # the simulator's sim.camera.ref_supersample
 
 
 class MergeError(ValueError):
@@ -168,7 +169,14 @@ def merge_log(log: HardwareLog, settings: MergeSettings) -> tuple[pd.DataFrame, 
             missing_mask.append(int(fr))
         if valid[i]:
             ref = project_mask(
-                log.geometry, g_pos[ti[i]], g_rot[ti[i]], cam_pos[i], cam_rot[i], calib, r_max
+                log.geometry,
+                g_pos[ti[i]],
+                g_rot[ti[i]],
+                cam_pos[i],
+                cam_rot[i],
+                calib,
+                r_max,
+                settings.ref_supersample,
             )
             ref_rle.append(rle_encode(ref))
         else:

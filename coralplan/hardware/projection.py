@@ -108,15 +108,27 @@ def project_mask(
     cam_rot_cv: np.ndarray,
     calib: Calibration,
     r_max: float | None = None,
+    supersample: int = 1,
 ) -> np.ndarray:
     """Reference mask (H, W) bool: union of the projected triangles, clipped to the image.
 
     Each triangle is clipped at the near plane, clamped to the distortion's valid
     radius, projected with `cv2.projectPoints` (intrinsics + distortion) and filled
     with its own `fillConvexPoly` (one fillPoly over all triangles would use
-    even-odd filling and leave holes).
+    even-odd filling and leave holes). As in simulation (`sim.camera.ref_supersample`,
+    `coralplan.sim.camera.project_mask`), filling runs at `supersample` times the
+    resolution and a pixel is set when at least half its sub-pixels are:
+    `fillConvexPoly` marks every pixel an edge touches, the renderer and a mask
+    annotator go by pixel centres, so thin branches would otherwise come out fat.
     """
     h, w = calib.height, calib.width
+    k = np.array(calib.camera_matrix, float)
+    f = max(1, int(supersample))
+    if f > 1:  # pixel centres stay at integer coordinates at the finer scale
+        k[0, 0] *= f
+        k[1, 1] *= f
+        k[:2, 2] = (k[:2, 2] + 0.5) * f - 0.5
+        h, w = h * f, w * f
     canvas = np.zeros((h, w), dtype=np.uint8)
     r_max = valid_normalised_radius(calib) if r_max is None else r_max
     world = tgt_pos + geometry.vertices @ tgt_rot.T
@@ -130,7 +142,7 @@ def project_mask(
         if len(clipped) >= 3:
             polys.append(clipped)
     if not polys:
-        return canvas.astype(bool)
+        return np.zeros((calib.height, calib.width), bool)
     sizes = [len(p) for p in polys]
     pts = np.concatenate(polys, axis=0)
     xy = pts[:, :2] / pts[:, 2:3]
@@ -139,7 +151,7 @@ def project_mask(
     xy = xy * scale[:, None]
     obj = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
     img, _ = cv2.projectPoints(
-        obj.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), calib.camera_matrix, calib.dist_coeffs
+        obj.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), k, calib.dist_coeffs
     )
     img = img.reshape(-1, 2)
     fixed = np.round(img * (1 << SUBPIXEL_BITS)).astype(np.int64)
@@ -151,4 +163,7 @@ def project_mask(
         poly = fixed[start : start + n]
         start += n
         cv2.fillConvexPoly(canvas, poly, 1, lineType=cv2.LINE_8, shift=SUBPIXEL_BITS)
+    if f > 1:
+        votes = canvas.reshape(calib.height, f, calib.width, f).sum(axis=(1, 3), dtype=np.uint16)
+        return votes * 2 >= f * f
     return canvas.astype(bool)

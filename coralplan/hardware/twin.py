@@ -15,8 +15,8 @@ from `hardware.twin`:
   noise and occlusion bursts (blank cells), a camera-mocap clock offset (recovered
   by the merge from strobe sync events), camera timestamp jitter and corrupt
   frames, radial lens distortion applied to the image and the masks (the
-  calibration file carries a small calibration error), and erosion/dilation
-  noise on the verified masks;
+  calibration file carries a small calibration error), and edge-pixel flips
+  on the verified masks (annotation noise);
 - the mapper instantiates the primitive from the *measured* (mocap) target and
   start poses, as on hardware.
 
@@ -59,6 +59,19 @@ SYNC_STAMP_SD_S = 0.0003  # timestamp noise of one strobe on either clock
 def transient_s(config: Mapping[str, Any]) -> float:
     """The simulator's frame-selection transient (the same rule on both platforms)."""
     return float(config["sim"]["episode"]["transient_s"])
+
+
+def merge_settings(config: Mapping[str, Any]):
+    """Merge settings from the config: sync tolerances and the simulator's frame rules."""
+    from coralplan.hardware.merge import MergeSettings
+
+    sync = config["hardware"]["sync"]
+    return MergeSettings(
+        sync_tolerance_s=sync["tolerance_s"],
+        transient_s=transient_s(config),
+        max_sync_spread_s=sync["max_spread_s"],
+        ref_supersample=int(config["sim"]["camera"].get("ref_supersample", 1)),
+    )
 
 
 def pair_row(config: Mapping[str, Any], pair_id: str) -> dict[str, Any]:
@@ -112,16 +125,10 @@ def counterpart_pool(config: Mapping[str, Any], pair: Mapping[str, Any]):
     pool = sim_episode.PoolSim(config["sim"])
     if hwt.uses_real_logs(config):
         from coralplan.hardware.logformat import read_log
-        from coralplan.hardware.merge import MergeSettings, start_camera_in_target_frame
+        from coralplan.hardware.merge import start_camera_in_target_frame
 
-        sync = config["hardware"]["sync"]
-        settings = MergeSettings(
-            sync_tolerance_s=sync["tolerance_s"],
-            transient_s=transient_s(config),
-            max_sync_spread_s=sync["max_spread_s"],
-        )
         rel = start_camera_in_target_frame(
-            read_log(hwt.log_folder(config, pair["hw_episode_id"])), settings
+            read_log(hwt.log_folder(config, pair["hw_episode_id"])), merge_settings(config)
         )
         pose = pool.targets[pair["target"]].pose
         pool.start_camera = lambda target, seed: pose.to_world(rel)  # noqa: ARG005
@@ -236,15 +243,20 @@ def _distortion_maps(k: np.ndarray, dist: np.ndarray, shape: tuple[int, int]):
     return und[..., 0].astype(np.float32), und[..., 1].astype(np.float32)
 
 
-def _noisy_mask(mask: np.ndarray, rng: np.random.Generator, max_px: int) -> np.ndarray:
-    r = int(rng.integers(-max_px, max_px + 1)) if max_px else 0
-    m = mask.astype(np.uint8)
-    kernel = np.ones((3, 3), np.uint8)
-    if r > 0:
-        m = cv2.dilate(m, kernel, iterations=r)
-    elif r < 0:
-        m = cv2.erode(m, kernel, iterations=-r)
-    return m.astype(bool)
+def _noisy_mask(mask: np.ndarray, rng: np.random.Generator, flip: float) -> np.ndarray:
+    """Annotation noise of a verified mask: each edge pixel flips with probability `flip`.
+
+    Edge pixels are those whose 4-neighbourhood holds the other value. At the
+    camera's low resolution a whole-pixel erosion or dilation would wipe out or
+    double a thin branch, far more than an annotator at full resolution errs.
+    """
+    m = mask.astype(bool)
+    pad = np.pad(m, 1, mode="edge")
+    edge = np.zeros_like(m)
+    for dy, dx in ((0, 1), (2, 1), (1, 0), (1, 2)):
+        edge |= pad[dy : dy + m.shape[0], dx : dx + m.shape[1]] != m
+    flips = edge & (rng.random(m.shape) < flip)
+    return m ^ flips
 
 
 def _dropouts(n: int, rate_hz: float, twin: Mapping, rng: np.random.Generator) -> np.ndarray:
@@ -505,7 +517,7 @@ def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path:
         )
         for i, mask in enumerate(masks):
             if status[i] == "ok":
-                lf.write_mask_png(tmp, i, _noisy_mask(mask, rng, twin["mask_noise_px"]))
+                lf.write_mask_png(tmp, i, _noisy_mask(mask, rng, twin["mask_edge_flip"]))
         (tmp / "images").mkdir()
         cv2.imwrite(str(tmp / "images" / "000000.png"), cv2.cvtColor(image0, cv2.COLOR_RGB2BGR))
         if out.exists():

@@ -74,3 +74,24 @@ def test_valid_radius_of_barrel_distortion():
     assert P.valid_normalised_radius(calibration()) > 3.0
     r = P.valid_normalised_radius(calibration(dist=(-0.3, 0.0, 0, 0, 0)))
     assert r == pytest.approx(1 / np.sqrt(0.9), rel=1e-2)  # d/dr r(1 - 0.3 r^2) = 0
+
+
+@pytest.mark.parametrize("supersample", [1, 4])
+def test_same_reference_mask_as_the_simulator_without_distortion(supersample):
+    """The hardware projection reproduces the simulator's, pixel for pixel."""
+    from coralplan.sim import camera as sim_camera
+    from coralplan.sim import corals
+
+    colony = corals.POOL_TARGETS["T2"]  # branching: thin structures
+    k = sim_camera.intrinsics_cv(64.0, 160, 120)
+    calib = calibration()
+    calib.camera_matrix = k
+    geom = TargetGeometry("T2", colony.reference_point(), colony.vertices, colony.faces)
+    # Camera 1 m from the colony, looking at its reference point along +x.
+    cam_pos = np.array([-1.0, 0.05, 0.3])
+    r_cv = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    ours = P.project_mask(geom, np.zeros(3), np.eye(3), cam_pos, r_cv, calib, None, supersample)
+    xmat = r_cv @ P.OPENCV_TO_MUJOCO_CAM
+    sims = sim_camera.project_mask(colony.triangles(), cam_pos, xmat, k, (120, 160), supersample)
+    assert ours.sum() > 100
+    np.testing.assert_array_equal(ours, sims)

@@ -129,4 +129,4 @@ properties:
         default: [-0.12, -0.04]
         description: range of the true radial distortion k1 (k2 = -k1/4); the image and masks are distorted with it
       calib_rel_sd: {type: number, minimum: 0, default: 0.005, description: relative s.d. of the calibration error of fx, fy and k1}
-      mask_noise_px: {type: integer, minimum: 0, default: 1, description: largest erosion/dilation of the verified masks (pixels)}
+      mask_edge_flip: {type: number, minimum: 0, maximum: 1, default: 0.1, description: probability that a verified-mask edge pixel (4-neighbour of the other value) is flipped (annotation noise)}
