@@ -93,6 +93,7 @@ def split_paired(paired: pd.DataFrame) -> dict[str, pd.DataFrame]:
         other = "hw_" if prefix == "sim_" else "sim_"
         shared = [c for c in paired.columns if not c.startswith((prefix, other))]
         own = {c: c.removeprefix(prefix) for c in paired.columns if c.startswith(prefix)}
+        shared = [c for c in shared if c not in own.values()]  # a side's own column wins
         out[cohort] = pd.concat(
             [paired[shared], paired[list(own)].rename(columns=own)], axis=1
         ).reset_index(drop=True)

@@ -315,3 +315,11 @@ def test_median_pair_filter_and_config_length(config):
     assert length.value == 3
     with pytest.raises(compare.Unavailable, match="no key"):
         compare.measure({"source": "config", "key": ["nothing", "here"]}, compare.Inputs(cfg))
+
+
+def test_split_paired_side_columns_win():
+    frame = pd.DataFrame({"pair_id": ["P1"], "target": ["T1"], "sim_target": ["T2"], "hw_O": [1]})
+    cohorts = compare.split_paired(frame)
+    assert list(cohorts["paired_sim"].columns) == ["pair_id", "target"]
+    assert cohorts["paired_sim"]["target"].iloc[0] == "T2"
+    assert cohorts["paired_hardware"][["target", "O"]].iloc[0].tolist() == ["T1", 1]
