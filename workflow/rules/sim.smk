@@ -4,8 +4,19 @@
 from coralplan.planner import targets as S_PT
 from coralplan.sim import targets as ST
 
+# What episodes depend on: every sim key except the planner list (a planner's
+# spec reaches only its own jobs) and the rescoring grids, so adding a planner
+# or a grid value re-runs no existing episode.
 S_EPISODE_CFG = json.dumps(
-    {"threads_per_job": THREADS, "sim": config["sim"]}, sort_keys=True
+    {
+        "threads_per_job": THREADS,
+        "sim": {
+            k: v
+            for k, v in config["sim"].items()
+            if k not in ("planners", "sensitivity")
+        },
+    },
+    sort_keys=True,
 )
 
 # The offline predictions' inference options, so sim plans decode the same way.
