@@ -96,3 +96,18 @@ def test_counterpart_of_a_real_recording_starts_from_its_measured_layout(config,
     assert meta["task_text"] == log.manifest["task_text"]
     first = read_parquet(out).iloc[0]
     assert first["distance_m"] == pytest.approx(1.0, abs=0.05)
+
+
+def test_mask_noise_flips_edge_pixels_only_and_dropouts_are_bursts():
+    rng = np.random.default_rng(0)
+    mask = np.zeros((20, 20), bool)
+    mask[5:15, 5:15] = True
+    noisy = twin._noisy_mask(mask, rng, 1.0)
+    changed = noisy ^ mask
+    assert changed.any()
+    assert not changed[8:12, 8:12].any() and not changed[0:3, 0:3].any()  # interior, far outside
+    assert (twin._noisy_mask(mask, rng, 0.0) == mask).all()
+    tw = {"mocap_dropout_per_s": 2.0, "mocap_dropout_s": [0.1, 0.1]}
+    occ = twin._dropouts(1000, 100.0, tw, np.random.default_rng(1))
+    runs = np.diff(np.flatnonzero(np.diff(np.concatenate([[0], occ.astype(int), [0]]))))[::2]
+    assert occ.any() and (runs >= 10).all()  # every burst lasts about 0.1 s
