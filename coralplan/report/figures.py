@@ -109,14 +109,23 @@ def choose_orbit_episode(scores: pd.DataFrame, min_span_deg: float) -> str:
 
     Like the paper's Fig. 1: an executed orbit that keeps the target, with the
     sweep closest below the criterion; if every such orbit meets it, the one
-    with the smallest sweep. Ties go to the smaller episode id.
+    with the smallest sweep. Ties go to the smaller episode id. When no episode
+    executed orbit (a planner that never selects it), the first orbit-reference
+    episode is shown with what it executed, so the figure still says how far
+    the executed motion is from a multi-angle sweep.
     """
     _need(
-        scores, ["episode_id", "executed_primitive", "keeping_pass", "coverage_measure"], "scores"
+        scores,
+        ["episode_id", "reference_primitive", "executed_primitive", "keeping_pass"],
+        "scores",
     )
-    orbits = scores[(scores["executed_primitive"] == "orbit")].copy()
+    orbits = scores[scores["executed_primitive"] == "orbit"]
     if orbits.empty:
-        raise FigureInputError("scores: no episode executed orbit")
+        fallback = scores[scores["reference_primitive"] == "orbit"]
+        if fallback.empty:
+            raise FigureInputError("scores: no episode executed orbit or has orbit as reference")
+        return str(fallback["episode_id"].sort_values().iloc[0])
+    _need(orbits, ["coverage_measure"], "scores")
     kept = orbits[orbits["keeping_pass"].astype(bool)]
     pool = kept if not kept.empty else orbits
     short = pool[pool["coverage_measure"] < min_span_deg]
@@ -145,7 +154,7 @@ def orbit_sweep(
     )
     lo = float(unwrapped.loc[scored.index].min())
     hi = lo + span
-    fig, ax = plt.subplots(figsize=(3.5, 2.4))
+    fig, ax = plt.subplots(figsize=(4.0, 2.8), layout="constrained")
     ax.plot(frames["t"], unwrapped, color=GREY, lw=0.8, alpha=0.5, label="all frames")
     ax.plot(scored["t"], unwrapped.loc[scored.index], color=TEAL, lw=1.4, label="evaluated frames")
     ax.axhspan(lo, hi, color=TEAL, alpha=0.10, lw=0, label="achieved span")
@@ -173,8 +182,11 @@ def orbit_sweep(
     ax.set_ylim(bottom - 0.05 * (top - bottom), top + 0.22 * (top - bottom))  # room for the text
     ax.set_xlabel("time since execution start (s)")
     ax.set_ylabel("target-relative azimuth (°, unwrapped)")
+    executed = episode.get("executed_primitive") or "nothing (not executable)"
+    if executed != "orbit":
+        ax.text(0.02, 0.88, f"executed: {executed}", transform=ax.transAxes, va="top", fontsize=7)
     ax.set_title(
-        f"Orbit sweep, episode {episode.get('episode_id', '?')} "
+        f"Orbit sweep, episode {episode.get('episode_id', '?')}\n"
         f"({episode.get('target', '?')}, {PLATFORM_LABELS.get(episode.get('platform'), 'simulation')})"
     )
     ax.legend(loc="lower right", fontsize=6, frameon=False)

@@ -47,8 +47,13 @@ def test_orbit_sweep_annotates_span_against_criterion():
 
 
 def test_orbit_sweep_meets_criterion():
-    fig = figures.orbit_sweep(orbit_frames(200.0), EPISODE, 150.0)
-    assert "meets 150°" in _texts(fig)
+    fig = figures.orbit_sweep(orbit_frames(200.0), {**EPISODE, "executed_primitive": "orbit"})
+    assert "meets 150°" in _texts(fig) and "executed:" not in _texts(fig)
+
+
+def test_orbit_sweep_names_a_non_orbit_execution():
+    fig = figures.orbit_sweep(orbit_frames(20.0), {**EPISODE, "executed_primitive": "survey"})
+    assert "executed: survey" in _texts(fig)
 
 
 def test_orbit_sweep_without_evaluated_frames_is_an_error():
@@ -61,6 +66,7 @@ def test_choose_orbit_episode_rule():
     scores = pd.DataFrame(
         {
             "episode_id": ["a", "b", "c", "d", "e"],
+            "reference_primitive": ["orbit", "orbit", "orbit", "patch", "orbit"],
             "executed_primitive": ["orbit", "orbit", "orbit", "patch", "orbit"],
             "keeping_pass": [True, True, False, True, True],
             "coverage_measure": [120.0, 140.0, 149.0, 0.99, 170.0],
@@ -70,6 +76,8 @@ def test_choose_orbit_episode_rule():
     assert figures.choose_orbit_episode(scores, 150.0) == "b"
     all_pass = scores.assign(coverage_measure=[160.0, 155.0, 151.0, 0.9, 170.0])
     assert figures.choose_orbit_episode(all_pass, 150.0) == "b"
+    no_orbit = scores.assign(executed_primitive="survey", reference_primitive=["patch", "orbit", "orbit", "survey", "patch"])  # fmt: skip
+    assert figures.choose_orbit_episode(no_orbit, 150.0) == "b"  # first orbit-reference episode
     with pytest.raises(figures.FigureInputError, match="no episode executed orbit"):
         figures.choose_orbit_episode(scores[scores["executed_primitive"] == "patch"], 150.0)
 
