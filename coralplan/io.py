@@ -31,6 +31,9 @@ def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        if tmp_path.exists():
+            # mkstemp creates 0600 files; outputs should read like any other file.
+            tmp_path.chmod(0o644)
         os.replace(tmp_path, dest)
     finally:
         if tmp_path.exists():
