@@ -9,6 +9,7 @@ def _table():
     table.add("Majority_class", "--", "31.1", shade=True)
     table.section("Full model")
     table.add("CoralPlan", "58.8", fmt_mean_sd(74.44, 1.06), bold=[0, 2])
+    table.add("Overall", "1", "2", rule_before=True)
     return table
 
 
@@ -28,6 +29,7 @@ def test_tex_uses_booktabs_pm_and_escapes():
     assert r"\toprule" in tex and r"\midrule" in tex and r"\bottomrule" in tex
     assert r"$\mathbf{74.4\pm1.1}$" in tex
     assert r"\rowcolor{black!6} Majority\_class & -- & 31.1 \\" in tex
+    assert "\\midrule\nOverall & 1 & 2 \\\\" in tex
     assert r"\caption{Demo 100% table}" in tex  # captions are LaTeX, passed through
 
 

@@ -28,6 +28,7 @@ class Row:
     cells: Sequence[str]
     bold: Sequence[int] = ()  # indices of cells printed in bold
     shade: bool = False  # grey background (the paper's class-frequency rows)
+    rule_before: bool = False  # a \midrule above the row (LaTeX only), e.g. before 'Overall'
 
 
 @dataclass
@@ -48,8 +49,10 @@ class Table:
     tex_header: Sequence[str] | None = None  # LaTeX header lines replacing the column labels
     notes: Sequence[str] = ()
 
-    def add(self, *cells: Any, bold: Sequence[int] = (), shade: bool = False) -> None:
-        self.rows.append(Row([str(c) for c in cells], bold=bold, shade=shade))
+    def add(
+        self, *cells: Any, bold: Sequence[int] = (), shade: bool = False, rule_before: bool = False
+    ) -> None:
+        self.rows.append(Row([str(c) for c in cells], bold, shade, rule_before))
 
     def section(self, title: str, rule_before: bool = True) -> None:
         self.rows.append(Section(title, rule_before))
@@ -140,6 +143,8 @@ def render_tex(table: Table, provenance: Mapping[str, Any]) -> str:
             )
         else:
             cells = [_tex_cell(c, i in row.bold) for i, c in enumerate(row.cells)]
+            if row.rule_before and not first:
+                lines.append(r"\midrule")
             prefix = r"\rowcolor{black!6} " if row.shade else ""
             lines.append(prefix + " & ".join(cells) + r" \\")
         first = False

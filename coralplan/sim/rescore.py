@@ -168,6 +168,7 @@ def execution_table(scores: pd.DataFrame, name: str = "exec", planner: str = "")
             tables.fmt_pct(s["O_given_S"]),
             tables.fmt_pct(s["J"]),
             bold=(6,),
+            rule_before=label == "Overall",
         )
     t.notes = [
         "Four-way counts (S=1,O=1), (1,0), (0,1), (0,0): "
