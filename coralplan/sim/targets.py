@@ -101,11 +101,12 @@ def execution_stem(config: Mapping[str, Any], planner: str) -> str:
     return f"{TABLES_DIR}/execution{suffix}"
 
 
-def sensitivity_outputs() -> dict[str, str]:
+def sensitivity_outputs(csv_wrapper=lambda path: path) -> dict[str, str]:
+    """Outputs of the Table III rule; `csv_wrapper` lets the rule mark the CSV for the report."""
     return {
         "tex": f"{TABLES_DIR}/sensitivity.tex",
         "md": f"{TABLES_DIR}/sensitivity.md",
-        "csv": f"{TABLES_DIR}/sensitivity.csv",
+        "csv": csv_wrapper(f"{TABLES_DIR}/sensitivity.csv"),
         "groups": f"{TABLES_DIR}/sensitivity_groups.csv",
         "grid": f"{TABLES_DIR}/sensitivity_grids.csv",
         "sweep": f"{TABLES_DIR}/orbit_threshold_sweep.csv",

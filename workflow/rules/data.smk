@@ -27,7 +27,13 @@ rule data_splits:
     output:
         splits=expand("results/data/splits/{split}.parquet", split=SPLIT_NAMES),
         excluded="results/data/excluded_wild.csv",
-        report=multiext("results/data/split_report", ".md", ".csv", ".tex"),
+        md="results/data/split_report.md",
+        csv=report(
+            "results/data/split_report.csv",
+            caption="../report/split_report.rst",
+            category="Data",
+        ),
+        tex="results/data/split_report.tex",
     log:
         "results/logs/data/splits.log",
     conda:
@@ -53,7 +59,13 @@ rule data_dhash:
         hashes="results/data/dhash.parquet",
         near="results/data/near_duplicates.csv",
         histogram="results/data/dhash_histogram.csv",
-        report=multiext("results/data/dhash_report", ".md", ".csv", ".tex"),
+        md="results/data/dhash_report.md",
+        csv=report(
+            "results/data/dhash_report.csv",
+            caption="../report/split_report.rst",
+            category="Data",
+        ),
+        tex="results/data/dhash_report.tex",
     log:
         "results/logs/data/dhash.log",
     conda:

@@ -180,7 +180,13 @@ rule hardware_paired:
         sim=HW_PATHS.get("sim", []),
     output:
         scores="results/hardware/paired_scores.parquet",
-        table=multiext("results/tables/paired", ".tex", ".md", ".csv"),
+        tex="results/tables/paired.tex",
+        md="results/tables/paired.md",
+        csv=report(
+            "results/tables/paired.csv",
+            caption="../report/table_paired.rst",
+            category="Tables",
+        ),
         agreement=multiext("results/tables/paired_agreement", ".md", ".csv"),
         kc="results/tables/paired_kc.csv",
     log:

@@ -80,7 +80,13 @@ rule scoring_sim_table_exec:
     input:
         scores=ST.score_file(config, SC_DEFAULT, config["scoring"]["main_setting"]),
     output:
-        tables=multiext("results/tables/execution", ".tex", ".md", ".csv"),
+        tex="results/tables/execution.tex",
+        md="results/tables/execution.md",
+        csv=report(
+            "results/tables/execution.csv",
+            caption="../report/table_execution.rst",
+            category="Tables",
+        ),
         counts="results/scoring/sim/execution_counts.csv",
     log:
         "results/logs/scoring/execution.log",
@@ -93,7 +99,7 @@ rule scoring_sim_table_exec:
     params:
         cfg=SC_CFG,
         planner=SC_DEFAULT,
-        stem=lambda w, output: os.path.splitext(output.tables[0])[0],
+        stem=lambda w, output: os.path.splitext(output.tex)[0],
     shell:
         "python -m coralplan.sim table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores}"
         " --planner {params.planner} --stem {params.stem} --counts {output.counts}"
@@ -131,7 +137,11 @@ rule scoring_sim_table_sensitivity:
         scores=[ST.score_file(config, SC_DEFAULT, s) for s in ST.settings(config)],
         logs=ST.episode_logs(config, SC_DEFAULT),
     output:
-        **ST.sensitivity_outputs(),
+        **ST.sensitivity_outputs(
+            csv_wrapper=lambda path: report(
+                path, caption="../report/table_sensitivity.rst", category="Tables"
+            )
+        ),
     log:
         "results/logs/scoring/sensitivity.log",
     conda:
