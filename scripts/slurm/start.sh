@@ -72,9 +72,10 @@ SelectTypeParameters=CR_Core_Memory
 AccountingStorageType=accounting_storage/none
 JobAcctGatherType=jobacct_gather/none
 JobCompType=jobcomp/none
-# Finished jobs stay visible to squeue for 5 min: the executor plugin polls
-# squeue (no sacct without accounting) and must see the final state.
-MinJobAge=300
+# Finished jobs stay visible to squeue for an hour: the executor plugin polls
+# squeue (no sacct without accounting) and must see the final state, and the
+# cluster test asks SLURM for the state of every job after the whole run.
+MinJobAge=3600
 ReturnToService=2
 InactiveLimit=0
 KillWait=10
