@@ -5,7 +5,8 @@
 # normalised like parser values (lower case, non-alphanumerics -> one space)
 # and padded with spaces; a keyword matches when " keyword " (also normalised)
 # is a substring. Rules are tried in order; the first primitive with a match
-# wins. With no match the `default` plan is returned.
+# wins. With no match the `default` plan is returned. Bare prepositions such
+# as "around" are deliberately not keywords ("the reef area around this colony").
 #
 # Only the primitive is a keyword decision; the other three slots are a fixed
 # per-primitive default so the answer is a complete, parseable plan (Table I
@@ -13,7 +14,7 @@
 rules:
   - primitive: orbit
     keywords: [multiple sides, all sides, every side, several sides, different angles,
-               multiple angles, multi angle, around, orbit, circle, 3d, reconstruct,
+               multiple angles, multi angle, orbit, circle, 3d, reconstruct,
                reconstruction, all around, 360]
   - primitive: top_view
     keywords: [from above, top view, top down, overhead, nadir, bird s eye, directly above,

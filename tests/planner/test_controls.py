@@ -37,7 +37,8 @@ def test_majority_plan_per_slot_with_vocabulary_tie_break():
     [
         ("Inspect this coral colony from multiple sides to assess its overall structure.", "orbit"),
         ("Take a close look at the surface of this colony to check its condition.", "patch"),
-        ("Map the reef area around the colony along a transect.", "orbit"),  # 'around' first
+        ("Map the reef area around this colony along a transect.", "survey"),
+        ("Circle around this coral.", "orbit"),
         ("Map the reef area along a transect.", "survey"),
         ("Look at it from above.", "top_view"),
         ("Do something.", "survey"),  # default
