@@ -73,3 +73,27 @@ def test_api_keyword_and_majority(tmp_path):
         load_planner({"name": "x", "kind": "oracle"}, tmp_path, tmp_path)
     with pytest.raises(ValueError, match="needs 'seed'"):
         load_planner({"name": "x", "kind": "adapter", "setting": "full"}, tmp_path, tmp_path)
+
+
+def test_killed_adapter_save_leaves_nothing(tmp_path):
+    from coralplan.planner.train import save_adapter
+
+    class Dying:
+        def save_pretrained(self, folder, safe_serialization=True):
+            (folder / "adapter_model.safetensors").write_bytes(b"half")
+            raise KeyboardInterrupt  # killed mid-write
+
+    out = tmp_path / "adapters" / "full" / "seed42"
+    with pytest.raises(KeyboardInterrupt):
+        save_adapter(Dying(), out, {})
+    assert not out.exists()
+    assert list((tmp_path / "adapters" / "full").iterdir()) == []  # no temporary folder left
+
+    class Fine:
+        def save_pretrained(self, folder, safe_serialization=True):
+            (folder / "adapter_model.safetensors").write_bytes(b"ok")
+
+    out.mkdir(parents=True)  # Snakemake pre-creates the output folder
+    save_adapter(Fine(), out, {"seed": 42})
+    assert (out / "adapter_model.safetensors").read_bytes() == b"ok"
+    assert read_json(out / "resolved_config.json") == {"seed": 42}
