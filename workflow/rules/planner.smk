@@ -238,7 +238,13 @@ rule planner_table:
     input:
         f"{P_DIR}/scores.parquet",
     output:
-        multiext(f"{PT.TABLES_DIR}/planning", ".tex", ".md", ".csv"),
+        tex=f"{PT.TABLES_DIR}/planning.tex",
+        md=f"{PT.TABLES_DIR}/planning.md",
+        csv=report(
+            f"{PT.TABLES_DIR}/planning.csv",
+            caption="../report/table_planning.rst",
+            category="Tables",
+        ),
     log:
         "results/logs/planner/table.log",
     conda:
@@ -248,7 +254,7 @@ rule planner_table:
         mem_mb=500,
         runtime=5,
     params:
-        stem=lambda wc, output: os.path.splitext(output[0])[0],
+        stem=lambda wc, output: os.path.splitext(output.tex)[0],
         cfg=P_TABLE_CFG,
     shell:
         "python -m coralplan.planner table --scores {input} --config-json {params.cfg:q}"
@@ -269,7 +275,7 @@ rule planner_counterfactual_table:
         mem_mb=500,
         runtime=5,
     params:
-        stem=lambda wc, output: os.path.splitext(output[0])[0],
+        stem=lambda wc, output: os.path.splitext(output.tex)[0],
         cfg=P_TABLE_CFG,
     shell:
         "python -m coralplan.planner counterfactual --inputs {input} --config-json {params.cfg:q}"
