@@ -275,7 +275,7 @@ rule planner_counterfactual_table:
         mem_mb=500,
         runtime=5,
     params:
-        stem=lambda wc, output: os.path.splitext(output.tex)[0],
+        stem=lambda wc, output: os.path.splitext(output[0])[0],
         cfg=P_TABLE_CFG,
     shell:
         "python -m coralplan.planner counterfactual --inputs {input} --config-json {params.cfg:q}"
