@@ -44,3 +44,7 @@ def all_targets(wildcards):
         stage_targets = importlib.import_module(f"coralplan.{stage}.targets")
         targets.extend(stage_targets.final_targets(config))
     return targets
+
+
+def records_config(config):
+    return {key: config["data"][key] for key in ("source", "release", "generator")}

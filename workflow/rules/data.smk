@@ -15,7 +15,8 @@ rule data_records:
         mem_mb=2000,
         runtime=15,
     params:
-        cfg=json.dumps(config["data"], sort_keys=True),
+        # Only what the records depend on: a new split seed does not regenerate them.
+        cfg=json.dumps(records_config(config), sort_keys=True),
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.data --threads {threads} records"
         " --config-json {params.cfg:q} --out-dir results/data > {log} 2>&1"
