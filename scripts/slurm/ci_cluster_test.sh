@@ -107,9 +107,11 @@ t_start=$(stamp $t)
 # The SLURM copy is made first: a reference counts only if it was run from
 # exactly the same tree (code and config), so stale results never compare.
 copy_tree "$work/slurm"
-same_tree() {  # dir: holds the same files as the SLURM copy (outputs aside)
-    diff -rq --exclude=results --exclude=.snakemake --exclude=__pycache__ \
-        "$work/slurm" "$1" >/dev/null 2>&1
+# Every file of the tree (code, rules, configs) must be identical there; files
+# only the other run made (outputs, caches) do not matter.
+(cd "$work/slurm" && find . -path ./.git -prune -o -type f -print0 | LC_ALL=C sort -z | xargs -0 -r sha256sum) >"$work/tree.sha256"
+same_tree() {  # dir
+    (cd "$1" && sha256sum --quiet --check "$work/tree.sha256") >/dev/null 2>&1
 }
 t=$SECONDS
 if [ -z "$local_results" ] && [ "$local_run" = 0 ]; then
