@@ -34,7 +34,13 @@ def _hashes(n_train, n_val, n_test, seed=0):
     rows = []
     for split, n in (("train", n_train), ("val", n_val), ("test", n_test)):
         for i in range(n):
-            rows.append({"record_id": f"{split}-{i:04d}", "split": split, "dhash": f"{int(rng.integers(0, 2**63)):016x}"})
+            rows.append(
+                {
+                    "record_id": f"{split}-{i:04d}",
+                    "split": split,
+                    "dhash": f"{int(rng.integers(0, 2**63)):016x}",
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -48,7 +54,9 @@ def test_pair_counts_of_the_paper_splits():
 
 def test_near_duplicates_are_listed():
     hashes = _hashes(3, 2, 2)
-    hashes.loc[hashes["record_id"] == "train-0001", "dhash"] = f"{int(hashes.loc[hashes.record_id == 'test-0000', 'dhash'].iloc[0], 16) ^ 0b10101:016x}"
+    hashes.loc[hashes["record_id"] == "train-0001", "dhash"] = (
+        f"{int(hashes.loc[hashes.record_id == 'test-0000', 'dhash'].iloc[0], 16) ^ 0b10101:016x}"
+    )
     near = dhash.near_duplicates(hashes, (("train", "test"), ("val", "test")), max_distance=5)
     row = near[(near.record_a == "train-0001") & (near.record_b == "test-0000")]
     assert len(row) == 1 and row["distance"].iloc[0] == 3

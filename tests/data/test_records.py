@@ -14,7 +14,12 @@ def _record(rid, image, **overrides):
         "image": image,
         "health": "healthy",
         "instruction": "Circle the colony and look at it from every side.",
-        "plan": {"primitive": "orbit", "view": "oblique", "priority": "high", "task_type": "structure_inspection"},
+        "plan": {
+            "primitive": "orbit",
+            "view": "oblique",
+            "priority": "high",
+            "task_type": "structure_inspection",
+        },
         "source": "synthetic",
     }
     row.update(overrides)
@@ -50,8 +55,21 @@ def test_release_loads_and_copies_images(release, tmp_path):
     [
         ({"health": None}, "record bad: missing slot 'health'"),
         ({"health": "sick"}, "record bad: unknown health label 'sick'"),
-        ({"plan": {"primitive": "hover", "view": "oblique", "priority": "high", "task_type": "reconstruction"}}, "unknown primitive label 'hover'"),
-        ({"plan": {"view": "oblique", "priority": "high", "task_type": "reconstruction"}}, "missing slot 'primitive'"),
+        (
+            {
+                "plan": {
+                    "primitive": "hover",
+                    "view": "oblique",
+                    "priority": "high",
+                    "task_type": "reconstruction",
+                }
+            },
+            "unknown primitive label 'hover'",
+        ),
+        (
+            {"plan": {"view": "oblique", "priority": "high", "task_type": "reconstruction"}},
+            "missing slot 'primitive'",
+        ),
         ({"image": "img/missing.png"}, "does not exist"),
         ({"image": "../outside.png"}, "escapes the data root"),
         ({"image": "/etc/passwd"}, "is absolute"),
@@ -60,7 +78,9 @@ def test_release_loads_and_copies_images(release, tmp_path):
         ({"record_id": "../x"}, "record_id must be"),
     ],
 )
-def test_each_validation_error_names_the_record_and_writes_nothing(release, tmp_path, override, message):
+def test_each_validation_error_names_the_record_and_writes_nothing(
+    release, tmp_path, override, message
+):
     (release / "img" / "broken.png").write_bytes(b"not a png")
     (release.parent / "outside.png").write_bytes((release / "img" / "0.png").read_bytes())
     bad = {**_record("bad", "img/1.png"), **override}

@@ -50,7 +50,9 @@ def test_balanced_split_sizes_and_strata():
     parts = splits.balanced_split(synthetic_records(), 448, FRACTIONS, seed=42)
     assert {k: len(v) for k, v in parts.items()} == {"train": 1432, "val": 180, "test": 180}
     for name, per_class in (("train", 358), ("val", 45), ("test", 45)):
-        assert parts[name]["health"].value_counts().to_dict() == dict.fromkeys(vocab.HEALTH, per_class)
+        assert parts[name]["health"].value_counts().to_dict() == dict.fromkeys(
+            vocab.HEALTH, per_class
+        )
     ids = [set(p["record_id"]) for p in parts.values()]
     assert not (ids[0] & ids[1]) and not (ids[0] & ids[2]) and not (ids[1] & ids[2])
 
@@ -69,7 +71,9 @@ def test_split_is_deterministic_in_the_seed(tmp_path):
     for name in splits.SPLITS:
         write_parquet(tmp_path / f"a_{name}.parquet", first[name])
         write_parquet(tmp_path / f"b_{name}.parquet", again[name])
-        assert (tmp_path / f"a_{name}.parquet").read_bytes() == (tmp_path / f"b_{name}.parquet").read_bytes()
+        assert (tmp_path / f"a_{name}.parquet").read_bytes() == (
+            tmp_path / f"b_{name}.parquet"
+        ).read_bytes()
     assert set(first["test"]["record_id"]) != set(other["test"]["record_id"])
 
 

@@ -147,7 +147,9 @@ def test_criteria_from_config_and_unknown_setting():
         "orbit_min_span_deg": 150.0,
         "patch_standoff_m": 0.3,
         "main_setting": "Main",
-        "settings": {"Main": {"patch_min_fraction": 0.8, "patch_tolerance_m": 0.05, "survey_min_span_m": 3.5}},
+        "settings": {
+            "Main": {"patch_min_fraction": 0.8, "patch_tolerance_m": 0.05, "survey_min_span_m": 3.5}
+        },
     }
     assert metrics.Criteria.from_config(cfg) == MAIN
     with pytest.raises(KeyError, match="Strict"):

@@ -34,7 +34,9 @@ def test_lighting_levels_switch_lamps():
     on = m.light_diffuse[lamps].copy()
     scene.apply_lighting(m, "headlight")
     assert (on > m.light_diffuse[lamps]).all()
-    assert m.vis.headlight.diffuse[0] == pytest.approx(optics.LIGHTING["headlight"].headlight_diffuse)
+    assert m.vis.headlight.diffuse[0] == pytest.approx(
+        optics.LIGHTING["headlight"].headlight_diffuse
+    )
 
 
 def test_turbidity_changes_the_frame_and_lighting_too():
