@@ -57,7 +57,7 @@ properties:
     default: {}
     properties:
       lr: {type: number, exclusiveMinimum: 0, default: 0.003, description: learning rate (tiny base 3e-3; the 7B paper profile 1e-4)}
-      epochs: {type: integer, minimum: 1, default: 2, description: passes over train + physical records}
+      epochs: {type: integer, minimum: 1, default: 5, description: passes over train + physical records}
       batch_size: {type: integer, minimum: 1, default: 8, description: records per step}
       max_steps: {type: [integer, "null"], minimum: 1, default: null, description: cap on optimiser steps (CI); null = epochs decide}
       log_every: {type: integer, minimum: 1, default: 20, description: steps between progress lines in the log}
