@@ -16,34 +16,14 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
-from coralplan.paths import REPO_ROOT
-from coralplan.workflow import validate_config
-
-
-def load_config(overrides: list[str]) -> dict:
-    with open(REPO_ROOT / "config" / "config.yaml") as fh:
-        config = yaml.safe_load(fh)
-    for path in overrides:
-        with open(path) as fh:
-            _merge(config, yaml.safe_load(fh) or {})
-    return validate_config(config)
-
-
-def _merge(base: dict, extra: dict) -> None:
-    for key, value in extra.items():
-        if isinstance(value, dict) and isinstance(base.get(key), dict):
-            _merge(base[key], value)
-        else:
-            base[key] = value
+from coralplan.workflow import load_config
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--configfile", action="append", default=[])
     args = parser.parse_args()
-    data_cfg = json.dumps(load_config(args.configfile)["data"])
+    data_cfg = json.dumps(load_config(*args.configfile)["data"])
     env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)

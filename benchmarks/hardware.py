@@ -27,31 +27,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
+from coralplan.workflow import load_config, validate_config  # noqa: E402
+
 os.environ.setdefault("MUJOCO_GL", "egl")
-
-
-def load_config(extra: str | None, planner: str | None) -> dict:
-    from coralplan.workflow import validate_config
-
-    config = yaml.safe_load((REPO / "config/config.yaml").read_text())
-    if extra:
-        _merge(config, yaml.safe_load(Path(extra).read_text()))
-    if planner == "keyword":
-        config["sim"]["planners"] = [{"name": "keyword", "kind": "keyword"}]
-        config["hardware"]["planner"] = None
-    return validate_config(config)
-
-
-def _merge(a: dict, b: dict) -> None:
-    for key, value in b.items():
-        if isinstance(value, dict) and isinstance(a.get(key), dict):
-            _merge(a[key], value)
-        else:
-            a[key] = value
 
 
 def startup_s() -> float:
@@ -69,7 +50,11 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=None, help="first N pairs only")
     ap.add_argument("--planner", choices=["configured", "keyword"], default="configured")
     args = ap.parse_args()
-    config = load_config(args.configfile, args.planner)
+    config = load_config(args.configfile)
+    if args.planner == "keyword":
+        config["sim"]["planners"] = [{"name": "keyword", "kind": "keyword"}]
+        config["hardware"]["planner"] = None
+        validate_config(config)
     os.environ["OMP_NUM_THREADS"] = str(config["threads_per_job"])
 
     from coralplan.hardware import targets, twin

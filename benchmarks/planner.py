@@ -20,27 +20,9 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
-
-
-def load_config(extra: str | None) -> dict:
-    from coralplan.workflow import validate_config
-
-    config = yaml.safe_load((REPO / "config/config.yaml").read_text())
-    if extra:
-        _merge(config, yaml.safe_load(Path(extra).read_text()))
-    return validate_config(config)
-
-
-def _merge(a: dict, b: dict) -> None:
-    for key, value in b.items():
-        if isinstance(value, dict) and isinstance(a.get(key), dict):
-            _merge(a[key], value)
-        else:
-            a[key] = value
+from coralplan.workflow import load_config  # noqa: E402
 
 
 def rss_gib() -> float:

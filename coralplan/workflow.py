@@ -85,6 +85,27 @@ def _check(instance: Any, schema: dict, where: str) -> None:
         raise ConfigError("invalid configuration:\n  " + "\n  ".join(lines))
 
 
+def merge_config(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """Recursive update of `base` by `override`, as Snakemake applies `--configfile`."""
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            merge_config(base[key], value)
+        else:
+            base[key] = value
+    return base
+
+
+def load_config(*overrides: str | Path | None) -> dict[str, Any]:
+    """The embedded default config with override files applied, validated (for scripts)."""
+    with open(REPO_ROOT / "config" / "config.yaml", encoding="utf-8") as fh:
+        config = yaml.safe_load(fh)
+    for path in overrides:
+        if path:
+            with open(path, encoding="utf-8") as fh:
+                merge_config(config, yaml.safe_load(fh) or {})
+    return validate_config(config)
+
+
 def config_hash(config: dict[str, Any]) -> str:
     """Short stable hash of the resolved config, stamped on every table."""
     blob = json.dumps(config, sort_keys=True, default=str).encode()

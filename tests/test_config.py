@@ -42,3 +42,14 @@ def test_config_hash_is_stable(config):
     assert config_hash(config) == config_hash(other)
     other["data"]["split"]["seed"] = 7
     assert config_hash(config) != config_hash(other)
+
+
+def test_override_files_merge_key_by_key(tmp_path):
+    from coralplan.workflow import load_config
+
+    override = tmp_path / "o.yaml"
+    override.write_text("data:\n  split:\n    per_class: 20\n")
+    config = load_config(override)
+    assert config["data"]["split"]["per_class"] == 20
+    assert config["data"]["split"]["seed"] == 42  # untouched siblings stay
+    assert load_config(REPO_ROOT / "config" / "ci.yaml")["data"]["split"]["per_class"] == 20
