@@ -272,11 +272,11 @@ def write_kc_csv(
         ("coverage_only", False, True, "Target-keeping failure"),
         ("neither", False, False, "Both criteria fail"),
     )
-    lines = [f"# {line}" for line in T._provenance_lines({**prov, "hardware_label": hw_label})]
-    lines.append("cell,K_pass,C_pass,meaning,simulation,hardware,hardware_label")
+    lines = ["cell,K_pass,C_pass,meaning,simulation,hardware,hardware_label"]
     for (cell, k, c, meaning), a, b in zip(cells, sim4, hw4, strict=True):
         lines.append(f"{cell},{k},{c},{meaning},{a},{b},{hw_label}")
-    write_text(path, "\n".join(lines) + "\n")
+    header = T.csv_provenance_header({**prov, "hardware_label": hw_label})
+    write_text(path, header + "\n".join(lines) + "\n")
 
 
 def run_paired(

@@ -177,8 +177,7 @@ def render_md(table: Table, provenance: Mapping[str, Any]) -> str:
 
 def render_csv(table: Table, provenance: Mapping[str, Any]) -> str:
     buf = io.StringIO()
-    for line in _provenance_lines(provenance):
-        buf.write(f"# {line}\n")
+    buf.write(csv_provenance_header(provenance))
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(["section", *table.columns])
     section = ""
@@ -188,6 +187,11 @@ def render_csv(table: Table, provenance: Mapping[str, Any]) -> str:
         else:
             writer.writerow([section, *row.cells])
     return buf.getvalue()
+
+
+def csv_provenance_header(provenance: Mapping[str, Any]) -> str:
+    """The `#` lines that open every CSV the workflow writes."""
+    return "".join(f"# {line}\n" for line in _provenance_lines(provenance))
 
 
 def _provenance_lines(provenance: Mapping[str, Any]) -> list[str]:

@@ -23,6 +23,8 @@ import sys
 import time
 from pathlib import Path
 
+from coralplan.report.provenance import provenance
+
 log = logging.getLogger("coralplan.sim")
 _ARGS = argparse.Namespace(threads=None)
 
@@ -192,9 +194,7 @@ def cmd_unlabelled(args) -> None:
     from coralplan.sim import rescore
 
     _, unlabelled = rescore.split_labelled(rescore.load_episode(p) for p in args.logs)
-    prov = rescore.table_provenance(
-        config, note="unlabelled recordings: excluded from all analyses"
-    )
+    prov = provenance(config, note="unlabelled recordings: excluded from all analyses")
     rescore.write_csv(args.out, rescore.unlabelled_listing(unlabelled), prov)
     log.info("%d unlabelled recordings listed", len(unlabelled))
 
@@ -206,7 +206,7 @@ def cmd_table_exec(args) -> None:
     from coralplan.sim import rescore
 
     scores = read_parquet(args.scores)
-    prov = rescore.table_provenance(config, source=args.scores, planner=args.planner)
+    prov = provenance(config, source=args.scores, planner=args.planner)
     name = "exec" if not args.suffix else f"exec_{args.planner}"
     write_table(args.stem, rescore.execution_table(scores, name, args.planner), prov)
     rescore.write_csv(args.counts, rescore.counts_frame(scores), prov)
@@ -224,7 +224,7 @@ def cmd_table_sens(args) -> None:
     unknown = [name for name in per if name not in settings]
     if unknown:
         raise KeyError(f"score files {unknown} name no setting of config scoring.settings")
-    prov = rescore.table_provenance(config, source=list(args.scores))
+    prov = provenance(config, source=list(args.scores))
     write_table(args.stem, rescore.sensitivity_table(per, settings), prov)
     rescore.write_csv(args.groups, rescore.group_counts_by_setting(per), prov)
     episodes, _ = rescore.split_labelled(rescore.load_episode(p) for p in args.logs)

@@ -27,7 +27,6 @@ import pyarrow.parquet as pq
 
 from coralplan import io, vocab
 from coralplan.report import tables
-from coralplan.report.provenance import provenance
 from coralplan.scoring import metrics
 
 SCORE_COLUMNS = [
@@ -254,9 +253,8 @@ def grids(
 
 
 def write_csv(path: str | Path, df: pd.DataFrame, prov: Mapping[str, Any]) -> None:
-    header = "".join(f"# {line}\n" for line in tables._provenance_lines(prov))
-    io.write_text(path, header + df.to_csv(index=False, lineterminator="\n", float_format="%.6g"))
-
-
-def table_provenance(config: Mapping[str, Any], **extra: Any) -> dict[str, Any]:
-    return provenance(config, **extra)
+    io.write_text(
+        path,
+        tables.csv_provenance_header(prov)
+        + df.to_csv(index=False, lineterminator="\n", float_format="%.6g"),
+    )
