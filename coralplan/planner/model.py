@@ -263,35 +263,59 @@ class PlanProcessor:
             out["pixel_values"] = vis["pixel_values"]
             out["image_grid_thw"] = vis["image_grid_thw"]
             grids = iter(vis["image_grid_thw"])
-        seqs, labels = [], []
+        encoded = []
         for i, (image, prompt) in enumerate(zip(images, prompts, strict=True)):
-            if image is not None:
-                n = int(next(grids).prod()) // self.merge**2
-                if prompt.count(IMAGE_PAD) != 1:
-                    raise ValueError(f"prompt {i} must hold exactly one {IMAGE_PAD}")
-                prompt = prompt.replace(IMAGE_PAD, IMAGE_PAD * n)
-            elif IMAGE_PAD in prompt:
-                raise ValueError(f"prompt {i} holds {IMAGE_PAD} but no image was given")
-            ids = self.tokenizer(prompt, add_special_tokens=False)["input_ids"]
-            lab = [-100] * len(ids)
-            if answers is not None:
-                ans = self.tokenizer(answers[i], add_special_tokens=False)["input_ids"]
-                ans = ans + [self.eos_id]  # learn to stop
-                ids, lab = ids + ans, lab + ans
-            seqs.append(ids)
-            labels.append(lab)
-        width = max(len(s) for s in seqs)
-        input_ids = torch.full((len(seqs), width), self.pad_id, dtype=torch.long)
-        attention = torch.zeros((len(seqs), width), dtype=torch.long)
-        label_t = torch.full((len(seqs), width), -100, dtype=torch.long)
-        for i, (ids, lab) in enumerate(zip(seqs, labels, strict=True)):
+            grid = next(grids) if image is not None else None
+            answer = answers[i] if answers is not None else None
+            encoded.append(self.tokenize(prompt, grid, answer, index=i))
+        out.update(self.collate(encoded, with_labels=answers is not None))
+        return out
+
+    def image_tokens(self, grid_thw: torch.Tensor) -> int:
+        """How many <|image_pad|> tokens one image of this patch grid takes."""
+        return int(grid_thw.prod()) // self.merge**2
+
+    def tokenize(
+        self,
+        prompt: str,
+        grid_thw: torch.Tensor | None,
+        answer: str | None = None,
+        index: int = 0,
+    ) -> tuple[list[int], list[int]]:
+        """(input ids, labels) of one prompt; labels are -100 except on the answer and the
+        closing <|im_end|>. `grid_thw` is the image's patch grid, None without an image."""
+        if grid_thw is not None:
+            if prompt.count(IMAGE_PAD) != 1:
+                raise ValueError(f"prompt {index} must hold exactly one {IMAGE_PAD}")
+            prompt = prompt.replace(IMAGE_PAD, IMAGE_PAD * self.image_tokens(grid_thw))
+        elif IMAGE_PAD in prompt:
+            raise ValueError(f"prompt {index} holds {IMAGE_PAD} but no image was given")
+        ids = self.tokenizer(prompt, add_special_tokens=False)["input_ids"]
+        labels = [-100] * len(ids)
+        if answer is not None:
+            ans = self.tokenizer(answer, add_special_tokens=False)["input_ids"]
+            ans = ans + [self.eos_id]  # learn to stop
+            ids, labels = ids + ans, labels + ans
+        return ids, labels
+
+    def collate(
+        self, encoded: list[tuple[list[int], list[int]]], with_labels: bool
+    ) -> dict[str, torch.Tensor]:
+        """Left-padded input_ids, attention_mask, mm_token_type_ids (and labels)."""
+        width = max(len(ids) for ids, _ in encoded)
+        input_ids = torch.full((len(encoded), width), self.pad_id, dtype=torch.long)
+        attention = torch.zeros((len(encoded), width), dtype=torch.long)
+        label_t = torch.full((len(encoded), width), -100, dtype=torch.long)
+        for i, (ids, lab) in enumerate(encoded):
             input_ids[i, width - len(ids) :] = torch.tensor(ids)
             attention[i, width - len(ids) :] = 1
             label_t[i, width - len(lab) :] = torch.tensor(lab)
-        out["input_ids"] = input_ids
-        out["attention_mask"] = attention
-        out["mm_token_type_ids"] = (input_ids == self.image_token_id).to(torch.int32)
-        if answers is not None:
+        out = {
+            "input_ids": input_ids,
+            "attention_mask": attention,
+            "mm_token_type_ids": (input_ids == self.image_token_id).to(torch.int32),
+        }
+        if with_labels:
             out["labels"] = label_t
         return out
 

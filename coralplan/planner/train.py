@@ -3,7 +3,12 @@
 LoRA goes on the language-model projections only (regex on `language_model`:
 a plain name list would also hit the vision MLP, which uses the same names);
 the vision encoder and every base weight stay frozen. The loss covers only the
-answer tokens (the plan JSON and the closing <|im_end|>). Determinism: the
+answer tokens (the plan JSON and the closing <|im_end|>). Every record is
+tokenised once, and the frozen vision tower encodes every image once before
+the first step (`encode_examples`): it has no dropout and no adapter, so its
+features are the same in every epoch, and recomputing them each step only costs
+time. Training passes them to the real forward as `mm_encoder_outputs`, which
+gives the same loss as passing the pixels (tested). Determinism: the
 seed fixes the LoRA initialisation and the example order; with the same thread
 count the adapter bytes are identical. The adapter is written into a temporary
 folder that is renamed onto the destination at the very end, so a job killed
@@ -20,7 +25,7 @@ import shutil
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -36,6 +41,53 @@ log = logging.getLogger("coralplan.planner.train")
 LORA_TARGET_REGEX = (
     r".*language_model.*\.(q_proj|k_proj|v_proj|o_proj|gate_proj|up_proj|down_proj)$"
 )
+
+
+VISION_CHUNK = 64  # images per frozen-encoder call when caching features
+
+
+class Example(NamedTuple):
+    """One tokenised training record; `features` are the frozen vision tower's output."""
+
+    ids: list[int]
+    labels: list[int]
+    grid_thw: torch.Tensor | None
+    features: torch.Tensor | None
+
+
+def encode_examples(base, processor, images, prompts, answers) -> list[Example]:
+    """Tokenise every record and encode every image once with the frozen vision tower."""
+    grids: list[torch.Tensor | None] = [None] * len(prompts)
+    features: list[torch.Tensor | None] = [None] * len(prompts)
+    with_image = [i for i, im in enumerate(images) if im is not None]
+    with torch.no_grad():
+        for first in range(0, len(with_image), VISION_CHUNK):
+            idx = with_image[first : first + VISION_CHUNK]
+            vis = processor.image_processor(images=[images[i] for i in idx], return_tensors="pt")
+            pixels = vis["pixel_values"].to(base.device, base.dtype)
+            grid = vis["image_grid_thw"].to(base.device)
+            out = base.get_image_features(pixels, grid, return_dict=True).pooler_output
+            for i, g, f in zip(idx, vis["image_grid_thw"], out, strict=True):
+                grids[i], features[i] = g, f.to("cpu")
+    return [
+        Example(
+            *processor.tokenize(prompts[i], grids[i], answers[i], index=i), grids[i], features[i]
+        )
+        for i in range(len(prompts))
+    ]
+
+
+def collate_examples(processor, examples: list[Example], model) -> dict[str, Any]:
+    """Model inputs of one batch, image features passed as precomputed encoder outputs."""
+    from transformers.modeling_outputs import BaseModelOutputWithPooling
+
+    inputs = M.to_device(processor.collate([(e.ids, e.labels) for e in examples], True), model)
+    with_image = [e for e in examples if e.features is not None]
+    if with_image:
+        inputs["image_grid_thw"] = torch.stack([e.grid_thw for e in with_image]).to(model.device)
+        feats = tuple(e.features.to(model.device) for e in with_image)
+        inputs["mm_encoder_outputs"] = {"image": BaseModelOutputWithPooling(pooler_output=feats)}
+    return inputs
 
 
 def lora_model(base, lora_cfg: dict[str, Any], seed: int):
@@ -82,6 +134,10 @@ def train_adapter(
     answers = [
         plan_to_json({s: getattr(r, s) for s in vocab.PLAN_SLOTS}) for r in records.itertuples()
     ]
+    t0 = time.perf_counter()
+    examples = encode_examples(base, processor, images, prompts, answers)
+    encode_seconds = time.perf_counter() - t0
+    log.info("encoded %d records once (%.1f s)", len(examples), encode_seconds)
     batch = int(train_cfg["batch_size"])
     steps_per_epoch = math.ceil(len(records) / batch)
     total = steps_per_epoch * int(train_cfg["epochs"])
@@ -99,12 +155,8 @@ def train_adapter(
         for first in range(0, len(order), batch):
             if step >= total:
                 break
-            idx = order[first : first + batch]
-            inputs = M.to_device(
-                processor(
-                    [images[i] for i in idx], [prompts[i] for i in idx], [answers[i] for i in idx]
-                ),
-                model,
+            inputs = collate_examples(
+                processor, [examples[i] for i in order[first : first + batch]], model
             )
             loss = model(**inputs).loss
             optim.zero_grad(set_to_none=True)
@@ -121,6 +173,7 @@ def train_adapter(
         "steps": step,
         "samples": step * batch,
         "seconds": round(elapsed, 3),
+        "encode_seconds": round(encode_seconds, 3),
         "final_loss": losses[-1] if losses else None,
         "first_loss": losses[0] if losses else None,
         "trainable_parameters": trainable,

@@ -104,6 +104,34 @@ def test_processor_expands_image_tokens_and_masks_the_prompt(world):
     assert labelled == answer + [proc.eos_id]  # loss only on the answer and its end token
 
 
+def test_cached_vision_features_give_the_loss_and_gradients_of_the_pixel_path(world):
+    from coralplan.planner.train import collate_examples, encode_examples, lora_model
+
+    root, _ = world
+    base, proc = M.load_base(root / "base")
+    model = lora_model(base, LORA, seed=3)
+    rng = np.random.default_rng(5)
+    images = [rng.integers(0, 255, (56, 56, 3), dtype=np.uint8) for _ in range(3)] + [None]
+    prompts = [proc.prompt("full", f"look at colony {i}", True) for i in range(3)]
+    prompts.append(proc.prompt("instruction_only", "map the reef", False))
+    answers = ['{"primitive": "orbit"}', '{"primitive": "survey"}', "{}", '{"view": "top"}']
+    examples = encode_examples(base, proc, images, prompts, answers)
+    assert examples[3].features is None and examples[0].features.shape[0] == 4
+
+    def loss_and_grads(inputs):
+        model.zero_grad(set_to_none=True)
+        loss = model(**inputs).loss
+        loss.backward()
+        grads = [p.grad.clone() for p in model.parameters() if p.requires_grad]
+        return loss.detach(), grads
+
+    pixel_loss, pixel_grads = loss_and_grads(proc(images, prompts, answers))
+    cached_loss, cached_grads = loss_and_grads(collate_examples(proc, examples, model))
+    assert torch.allclose(pixel_loss, cached_loss, rtol=1e-6, atol=1e-7)
+    for a, b in zip(pixel_grads, cached_grads, strict=True):
+        assert torch.allclose(a, b, rtol=1e-5, atol=1e-7)
+
+
 def test_training_is_deterministic_and_adapter_reloads_identically(world, tmp_path):
     root, _ = world
     a = train(world, tmp_path / "a")
