@@ -120,6 +120,9 @@ planner:
     vision_intermediate_size: 128
     image_size: 112
     initializer_range: 0.1 # 0.02 does not learn under LoRA alone
+  # Threads per planner job: two 1-thread jobs side by side train ~1.6x faster
+  # than one 2-thread job on 2 cores (the tiny base's matrices are small).
+  threads: 1
   seeds: [42, 43, 44]
   settings: [full, instruction_only, image_only]
   lora: {r: 16, alpha: 32, dropout: 0.0}
@@ -129,7 +132,7 @@ planner:
   train: {lr: 0.003, epochs: 5, batch_size: 8, max_steps: null, log_every: 20}
   compute: {device: auto, dtype: float32}
   constrained: true
-  inference: {batch_size: 16, max_new_tokens: 64}
+  inference: {batch_size: 32, max_new_tokens: 64}
   eval_splits: [test, wild]
   shuffle_seeds: [0, 1, 2]
   counterfactual: {split: test, seed: 7}

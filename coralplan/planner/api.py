@@ -20,7 +20,7 @@ import numpy as np
 
 from coralplan.planner import controls
 
-DEFAULT_BATCH_SIZE = 16
+DEFAULT_BATCH_SIZE = 32
 DEFAULT_MAX_NEW_TOKENS = 64
 
 

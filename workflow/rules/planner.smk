@@ -3,6 +3,7 @@
 from coralplan.planner import targets as PT
 
 P_CFG = config["planner"]
+P_THREADS = P_CFG["threads"]
 P_DIR = PT.PLANNER_DIR
 P_BASE = PT.base_dir(config)
 P_SPLITS = P_CFG["eval_splits"]
@@ -43,7 +44,7 @@ rule planner_base:
         "results/logs/planner/base.log",
     conda:
         "../envs/coralplan.yaml"
-    threads: THREADS
+    threads: P_THREADS
     resources:
         mem_mb=2000,
         runtime=10,
@@ -87,7 +88,7 @@ rule planner_train:
         setting="full|instruction_only|image_only",
     conda:
         "../envs/coralplan.yaml"
-    threads: THREADS
+    threads: P_THREADS
     resources:
         mem_mb=P_CFG["resources"]["train_mem_mb"],
         runtime=P_CFG["resources"]["train_runtime"],
@@ -122,7 +123,7 @@ rule planner_predict_full:
         "results/logs/planner/predict_full_seed{seed}.log",
     conda:
         "../envs/coralplan.yaml"
-    threads: THREADS
+    threads: P_THREADS
     resources:
         mem_mb=P_CFG["resources"]["predict_mem_mb"],
         runtime=P_CFG["resources"]["predict_runtime"],
@@ -161,7 +162,7 @@ rule planner_predict:
         setting="instruction_only|image_only",
     conda:
         "../envs/coralplan.yaml"
-    threads: THREADS
+    threads: P_THREADS
     resources:
         mem_mb=P_CFG["resources"]["predict_mem_mb"],
         runtime=P_CFG["resources"]["predict_runtime"],

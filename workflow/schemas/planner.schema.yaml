@@ -28,6 +28,15 @@ properties:
       vision_intermediate_size: {type: integer, minimum: 16, default: 128, description: vision MLP width}
       image_size: {type: integer, minimum: 28, default: 112, description: images are resized to image_size^2 pixels (112 -> 16 image tokens)}
       initializer_range: {type: number, exclusiveMinimum: 0, default: 0.1, description: init std; 0.02 (the Qwen default) does not learn under LoRA alone}
+  threads:
+    description: >-
+      torch threads of each planner job (base, training, prediction); adapters are
+      byte-identical only for the same value. 1 by default: the tiny base's small matrix
+      products gain little from a second thread, so two 1-thread jobs side by side
+      train about 1.6x faster than one 2-thread job on 2 cores
+    type: integer
+    minimum: 1
+    default: 1
   seeds:
     description: training seeds; each adds one adapter per setting and its predictions
     type: array
@@ -79,7 +88,7 @@ properties:
     default: {}
     description: batched greedy generation
     properties:
-      batch_size: {type: integer, minimum: 1, default: 16, description: records per generate call (left-padded)}
+      batch_size: {type: integer, minimum: 1, default: 32, description: records per generate call (left-padded)}
       max_new_tokens: {type: integer, minimum: 1, default: 64, description: generation budget per record}
   eval_splits:
     description: splits every model is scored on (synthetic test and wild)
