@@ -5,7 +5,9 @@ whole offline stage (9 trainings, all predictions, controls and probes) in
 <= 8 min; no job over 3 GiB RSS. Runs on fixture records of the real split
 sizes (1432 train + 96 physical, 180 test, 87 wild; random tinted PNGs), with
 the planner sizes of the chosen config. From the measured rates it also
-projects the offline stage's compute (job start-up not included). Usage:
+projects the offline stage: training (the one-off encoding of every record plus the
+steps), inference, and the start-up of each job (a fresh interpreter importing the
+stack and loading the base, timed here). Usage:
 `.venv/bin/python benchmarks/planner.py [--configfile config/ci.yaml] [--steps 40]
 [--records 64] [--quick]`. `--quick` shrinks everything for a smoke test.
 """
@@ -14,7 +16,9 @@ from __future__ import annotations
 
 import argparse
 import copy
+import os
 import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -29,6 +33,22 @@ def rss_gib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
 
 
+def job_startup_seconds(base_dir: Path, threads: int) -> float:
+    """Wall time of a fresh interpreter that imports the planner stack and loads the base."""
+    code = (
+        "import sys; sys.path.insert(0, sys.argv[1]);"
+        "from coralplan.runtime import pin_threads; pin_threads(int(sys.argv[3]));"
+        "from coralplan.planner import model as M; import peft; M.load_base(sys.argv[2])"
+    )
+    t0 = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-c", code, str(REPO), str(base_dir), str(threads)],
+        check=True,
+        capture_output=True,
+    )
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--configfile")
@@ -38,7 +58,8 @@ def main() -> None:
     args = ap.parse_args()
     config = load_config(args.configfile)
     cfg = config["planner"]
-    threads = config["threads_per_job"]
+    threads = cfg["threads"]
+    slots = max(1, (os.cpu_count() or 1) // threads)  # planner jobs Snakemake runs side by side
 
     from coralplan.runtime import pin_threads
 
@@ -84,10 +105,14 @@ def main() -> None:
             resolved={},
         )
         train_rate = summary["samples"] / summary["seconds"]
+        encode_s = summary["encode_seconds"]
         print(
             f"training: {summary['samples']} samples in {summary['seconds']:.1f} s = "
-            f"{train_rate:.1f} samples/s (target >= 60), {threads} threads"
+            f"{train_rate:.1f} samples/s (target >= 60), {threads} threads; one-off "
+            f"encoding of {len(records)} records {encode_s:.1f} s"
         )
+        startup_s = job_startup_seconds(root / "base", threads)
+        print(f"job start-up (interpreter, imports, base load): {startup_s:.1f} s")
 
         planner = load_planner(
             {"name": "bench", "kind": "adapter", "setting": "full", "seed": 42},
@@ -113,13 +138,18 @@ def main() -> None:
         epochs_samples = min(epochs_samples, cfg["train"]["max_steps"] * cfg["train"]["batch_size"])
     n_eval = 180 + 87
     per_seed = n_eval * (n_set + len(cfg["shuffle_seeds"])) + 2 * 180 * n_set
-    train_s = n_seeds * n_set * epochs_samples / train_rate
+    train_s = n_seeds * n_set * (encode_s + epochs_samples / train_rate)
     infer_s = n_seeds * per_seed / infer_rate
+    n_jobs = 1 + 2 * n_seeds * n_set  # base, one training and one prediction job per model
+    startup_total = n_jobs * startup_s
+    total = train_s + infer_s + startup_total
     print(
-        f"projected offline stage compute ({n_seeds} seeds x {n_set} settings): training "
-        f"{train_s / 60:.1f} min + inference {infer_s / 60:.1f} min = "
-        f"{(train_s + infer_s) / 60:.1f} min on one job slot (target <= 8 min; 2 cores run "
-        "one 2-thread job at a time)"
+        f"projected offline stage ({n_seeds} seeds x {n_set} settings): training "
+        f"{train_s / 60:.1f} min + inference {infer_s / 60:.1f} min + start-up of {n_jobs} "
+        f"jobs {startup_total / 60:.1f} min = {total / 60:.1f} min of {threads}-thread jobs, "
+        f"{total / slots / 60:.1f} min on {slots} job slot(s) of {os.cpu_count()} cores "
+        "(target <= 8 min; measured with the full setting, the slowest of the three, and "
+        "one job alone: jobs side by side slow each other a little)"
     )
     print(f"peak RSS of this process: {rss_gib():.2f} GiB (target <= 3 GiB per job)")
     del torch
