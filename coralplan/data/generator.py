@@ -45,7 +45,6 @@ Instructions and the other plan slots: `coralplan.data.grammar`.
 from __future__ import annotations
 
 import logging
-import os
 import time
 from pathlib import Path
 
@@ -56,6 +55,7 @@ import pandas as pd
 from coralplan import vocab
 from coralplan.data import grammar
 from coralplan.data.render import FOVY_DEG, POOL_LAYOUT, Placement, Scene, World
+from coralplan.io import atomic_path
 from coralplan.sim import optics
 from coralplan.sim.corals import GROWTH_FORMS, POOL_TARGETS, health_rgba
 
@@ -555,9 +555,8 @@ def write_png(path: Path, rgb: np.ndarray) -> None:
     )
     if not ok:
         raise OSError(f"could not encode {path}")
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(buf.tobytes())
-    os.replace(tmp, path)
+    with atomic_path(path, ".png") as tmp:
+        tmp.write_bytes(buf.tobytes())
 
 
 def generate(data_cfg: dict, out_dir: Path, limit: int | None = None) -> pd.DataFrame:

@@ -31,9 +31,6 @@ bursts are applied to the exported log only, not to the stream.
 
 from __future__ import annotations
 
-import os
-import shutil
-import tempfile
 import zlib
 from collections import deque
 from collections.abc import Mapping
@@ -48,7 +45,7 @@ from scipy.spatial.transform import Rotation
 from coralplan.hardware import logformat as lf
 from coralplan.hardware import targets as hwt
 from coralplan.hardware.projection import mat_to_quat_wxyz, world_to_mocap
-from coralplan.io import write_parquet
+from coralplan.io import atomic_dir, write_parquet
 from coralplan.scoring.geometry import quat_to_mat
 
 VELOCITY_FILTER = 0.2  # EMA weight of a new mocap velocity difference (100 Hz: ~45 ms)
@@ -505,10 +502,7 @@ def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path:
         + ", ".join(f"{k}={v}" for k, v in sorted(pert.items()) if k != "noise_seed"),
         "twin_perturbation": pert,
     }
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with atomic_dir(out) as tmp:
         lf.write_static_files(tmp, manifest, episode, plan["raw_text"], calib, geometry, sync)
         lf.write_motive_csv(tmp / "mocap.csv", pair_id, mocap_hz, mt + take, bodies)
         idx = np.arange(len(ft))
@@ -520,12 +514,6 @@ def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path:
                 lf.write_mask_png(tmp, i, _noisy_mask(mask, rng, twin["mask_edge_flip"]))
         (tmp / "images").mkdir()
         cv2.imwrite(str(tmp / "images" / "000000.png"), cv2.cvtColor(image0, cv2.COLOR_RGB2BGR))
-        if out.exists():
-            shutil.rmtree(out)
-        os.replace(tmp, out)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp)
 
 
 def _colony(tid: str):

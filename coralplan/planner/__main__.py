@@ -23,21 +23,15 @@ def _threads(args) -> None:
 
 def cmd_base(args) -> None:
     _threads(args)
+    from coralplan.io import atomic_dir
     from coralplan.planner.data import read_split, training_records
     from coralplan.planner.model import build_tiny_base
 
     sizes = json.loads(args.sizes_json)
     records = training_records(read_split(args.train), read_split(args.physical))
     out = Path(args.out_dir)
-    tmp = out.with_name(f".{out.name}.tmp")
-    import shutil
-
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    build_tiny_base(records, sizes, tmp)
-    if out.exists():
-        shutil.rmtree(out)
-    tmp.rename(out)
+    with atomic_dir(out) as tmp:
+        build_tiny_base(records, sizes, tmp)
     log.info("tiny base written to %s (%s)", out, json.dumps(sizes, sort_keys=True))
 
 

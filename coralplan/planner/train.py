@@ -20,9 +20,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
-import shutil
-import tempfile
 import time
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -186,20 +183,10 @@ def train_adapter(
 
 def save_adapter(model, out_dir: str | Path, resolved: dict[str, Any]) -> None:
     """save_pretrained into a temporary sibling folder, then rename it into place."""
-    from coralplan.io import write_json
+    from coralplan.io import atomic_dir, write_json
 
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    try:
+    with atomic_dir(out_dir) as tmp:
         model.save_pretrained(tmp, safe_serialization=True)
-        (tmp / "README.md").unlink(
-            missing_ok=True
-        )  # peft's model-card stub, not part of the contract
+        # peft's model-card stub, not part of the contract
+        (tmp / "README.md").unlink(missing_ok=True)
         write_json(tmp / "resolved_config.json", resolved)
-        if out_dir.exists():
-            shutil.rmtree(out_dir)  # Snakemake pre-creates the folder; a stale one is replaced
-        os.replace(tmp, out_dir)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp)

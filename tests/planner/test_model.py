@@ -142,6 +142,7 @@ def test_training_is_deterministic_and_adapter_reloads_identically(world, tmp_pa
         "adapter_model.safetensors",
         "resolved_config.json",
     ]
+    assert {oct(f.stat().st_mode & 0o777) for f in a.iterdir()} == {"0o644"}
     c = train(world, tmp_path / "c", seed=43)
     assert sha(c / "adapter_model.safetensors") != sha(a / "adapter_model.safetensors")
     cfg = json.loads((a / "adapter_config.json").read_text())

@@ -1,0 +1,47 @@
+"""coralplan.io: atomic files and folders, readable permissions, nothing left on failure."""
+
+import os
+import stat
+
+import pytest
+
+from coralplan.io import atomic_dir, atomic_path
+
+
+def mode(path) -> int:
+    return stat.S_IMODE(os.stat(path).st_mode)
+
+
+def test_atomic_path_renames_a_complete_file_with_0644(tmp_path):
+    dest = tmp_path / "out" / "table.csv"
+    with atomic_path(dest) as tmp:
+        tmp.write_text("a,b\n")
+        assert not dest.exists()
+    assert dest.read_text() == "a,b\n" and mode(dest) == 0o644
+    assert sorted(p.name for p in dest.parent.iterdir()) == ["table.csv"]
+
+
+def test_atomic_dir_replaces_a_stale_folder_with_readable_modes(tmp_path):
+    dest = tmp_path / "adapter"
+    dest.mkdir()
+    (dest / "stale.bin").write_text("old")
+    with atomic_dir(dest) as tmp:
+        (tmp / "sub").mkdir(mode=0o700)
+        (tmp / "sub" / "weights.bin").write_text("new")
+        (tmp / "sub" / "weights.bin").chmod(0o600)
+        assert (dest / "stale.bin").exists()  # untouched until the writer finishes
+    assert sorted(p.name for p in dest.rglob("*")) == ["sub", "weights.bin"]
+    assert mode(dest) == 0o755 and mode(dest / "sub") == 0o755
+    assert mode(dest / "sub" / "weights.bin") == 0o644
+    assert [p.name for p in tmp_path.iterdir()] == ["adapter"]
+
+
+def test_atomic_dir_leaves_the_old_folder_and_no_temporary_on_failure(tmp_path):
+    dest = tmp_path / "logs"
+    dest.mkdir()
+    (dest / "kept.csv").write_text("old")
+    with pytest.raises(RuntimeError, match="halfway"), atomic_dir(dest) as tmp:
+        (tmp / "partial.csv").write_text("half")
+        raise RuntimeError("killed halfway")
+    assert [p.name for p in dest.iterdir()] == ["kept.csv"]
+    assert [p.name for p in tmp_path.iterdir()] == ["logs"]
