@@ -60,6 +60,14 @@ def episodes_dir(config: Mapping[str, Any]) -> str:
     return f"results/sim/{sim_planner(config)}/episodes"
 
 
+def episode_logs(config: Mapping[str, Any]) -> list[str]:
+    """Every frozen episode log of the report's planner: the orbit-sweep figure picks one
+    of them from the scores at run time, so all are its inputs."""
+    from coralplan.sim import targets as sim_targets
+
+    return sim_targets.episode_logs(config, sim_planner(config))
+
+
 def settings(config: Mapping[str, Any]) -> list[str]:
     return list(config["scoring"]["settings"])
 

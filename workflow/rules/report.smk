@@ -47,6 +47,7 @@ if RT.enabled(config, "sim"):
     rule report_fig_orbit_sweep:
         input:
             scores=RT.factorial_scores(config, config["scoring"]["main_setting"]),
+            episodes=RT.episode_logs(config),
         output:
             png=report(
                 "results/figures/orbit_sweep.png",
