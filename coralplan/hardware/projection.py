@@ -7,7 +7,6 @@ R_mujoco = R_opencv @ diag(1, -1, -1).
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -15,8 +14,6 @@ from coralplan.hardware.logformat import Y_UP_TO_Z_UP, Calibration, TargetGeomet
 from coralplan.scoring.geometry import quat_to_mat
 
 OPENCV_TO_MUJOCO_CAM = np.diag([1.0, -1.0, -1.0])
-NEAR_M = 0.01  # near clipping plane: geometry closer than 1 cm to the lens is cut
-SUBPIXEL_BITS = 4  # fillConvexPoly fixed-point precision
 
 
 def mat_to_quat_wxyz(rot: np.ndarray) -> np.ndarray:
@@ -61,21 +58,6 @@ def camera_pose(veh_pos: np.ndarray, veh_rot: np.ndarray, calib: Calibration):
     return cam_pos, cam_rot
 
 
-def _clip_near(poly: np.ndarray, near: float) -> np.ndarray:
-    """Sutherland-Hodgman clip of a camera-frame polygon against z >= near."""
-    out = []
-    n = len(poly)
-    for i in range(n):
-        a, b = poly[i], poly[(i + 1) % n]
-        ina, inb = a[2] >= near, b[2] >= near
-        if ina:
-            out.append(a)
-        if ina != inb:
-            s = (near - a[2]) / (b[2] - a[2])
-            out.append(a + s * (b - a))
-    return np.asarray(out, float).reshape(-1, 3)
-
-
 def valid_normalised_radius(calib: Calibration) -> float:
     """Largest normalised image radius where the radial distortion stays monotonic.
 
@@ -112,58 +94,21 @@ def project_mask(
 ) -> np.ndarray:
     """Reference mask (H, W) bool: union of the projected triangles, clipped to the image.
 
-    Each triangle is clipped at the near plane, clamped to the distortion's valid
-    radius, projected with `cv2.projectPoints` (intrinsics + distortion) and filled
-    with its own `fillConvexPoly` (one fillPoly over all triangles would use
-    even-odd filling and leave holes). As in simulation (`sim.camera.ref_supersample`,
-    `coralplan.sim.camera.project_mask`), filling runs at `supersample` times the
-    resolution and a pixel is set when at least half its sub-pixels are:
-    `fillConvexPoly` marks every pixel an edge touches, the renderer and a mask
-    annotator go by pixel centres, so thin branches would otherwise come out fat.
+    The simulator's projection (`coralplan.sim.camera.project_camera_triangles`: near
+    clipping, one `fillConvexPoly` per triangle, `supersample` as
+    `sim.camera.ref_supersample`) with the calibration's intrinsics and distortion;
+    points are clamped to the distortion's valid radius `r_max` before distorting.
     """
-    h, w = calib.height, calib.width
-    k = np.array(calib.camera_matrix, float)
-    f = max(1, int(supersample))
-    if f > 1:  # pixel centres stay at integer coordinates at the finer scale
-        k[0, 0] *= f
-        k[1, 1] *= f
-        k[:2, 2] = (k[:2, 2] + 0.5) * f - 0.5
-        h, w = h * f, w * f
-    canvas = np.zeros((h, w), dtype=np.uint8)
-    r_max = valid_normalised_radius(calib) if r_max is None else r_max
+    from coralplan.sim.camera import project_camera_triangles
+
     world = tgt_pos + geometry.vertices @ tgt_rot.T
     cam = (world - cam_pos) @ cam_rot_cv  # = R^T (X - c), row-wise
-    tri = cam[geometry.triangles]  # (m, 3, 3)
-    in_front = tri[:, :, 2] >= NEAR_M
-    keep_all = in_front.all(axis=1)
-    polys = [t for t in tri[keep_all]]
-    for t in tri[in_front.any(axis=1) & ~keep_all]:
-        clipped = _clip_near(t, NEAR_M)
-        if len(clipped) >= 3:
-            polys.append(clipped)
-    if not polys:
-        return np.zeros((calib.height, calib.width), bool)
-    sizes = [len(p) for p in polys]
-    pts = np.concatenate(polys, axis=0)
-    xy = pts[:, :2] / pts[:, 2:3]
-    rad = np.hypot(xy[:, 0], xy[:, 1])
-    scale = np.where(rad > r_max, r_max / np.maximum(rad, 1e-12), 1.0)
-    xy = xy * scale[:, None]
-    obj = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
-    img, _ = cv2.projectPoints(
-        obj.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), k, calib.dist_coeffs
+    r_max = valid_normalised_radius(calib) if r_max is None else r_max
+    return project_camera_triangles(
+        cam[geometry.triangles],
+        np.asarray(calib.camera_matrix, float),
+        (calib.height, calib.width),
+        supersample,
+        dist=np.asarray(calib.dist_coeffs, float),
+        r_max=r_max,
     )
-    img = img.reshape(-1, 2)
-    fixed = np.round(img * (1 << SUBPIXEL_BITS)).astype(np.int64)
-    # Keep fixed-point coordinates inside what OpenCV's int32 rasteriser accepts.
-    lim = (max(h, w) * 8) << SUBPIXEL_BITS
-    fixed = np.clip(fixed, -lim, lim).astype(np.int32)
-    start = 0
-    for n in sizes:
-        poly = fixed[start : start + n]
-        start += n
-        cv2.fillConvexPoly(canvas, poly, 1, lineType=cv2.LINE_8, shift=SUBPIXEL_BITS)
-    if f > 1:
-        votes = canvas.reshape(calib.height, f, calib.width, f).sum(axis=(1, 3), dtype=np.uint16)
-        return votes * 2 >= f * f
-    return canvas.astype(bool)

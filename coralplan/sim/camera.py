@@ -71,38 +71,62 @@ def project_mask(
     shape: tuple[int, int],
     supersample: int = 1,
 ) -> np.ndarray:
-    """Projected reference mask (H, W) bool of world-frame triangles (T, 3, 3).
+    """Projected reference mask (H, W) bool of world-frame triangles (T, 3, 3), posed by a
+    MuJoCo camera (position and xmat)."""
+    cam = world_to_camera(triangles_world, cam_pos, cam_xmat)
+    return project_camera_triangles(cam, k, shape, supersample)
 
-    `fillConvexPoly` marks every pixel an edge touches, where the renderer samples
-    pixel centres; thin structures (branches) come out fat. With `supersample`
-    f > 1 the triangles are filled at f times the resolution and a pixel is set
-    when at least half of its f x f sub-pixels are, which approximates
-    pixel-centre coverage.
+
+def project_camera_triangles(
+    triangles_cam: np.ndarray,
+    k: np.ndarray,
+    shape: tuple[int, int],
+    supersample: int = 1,
+    dist: np.ndarray | None = None,
+    r_max: float | None = None,
+) -> np.ndarray:
+    """Reference mask (H, W) bool of OpenCV camera-frame triangles (T, 3, 3).
+
+    The one projection of registered geometry, for the simulator and the
+    hardware logs. `dist` (OpenCV distortion coefficients) comes with `r_max`,
+    the normalised radius up to which the distortion stays monotonic: points are
+    clamped to it before distortion so that far-off geometry cannot fold back
+    into the image. `fillConvexPoly` marks every pixel an edge touches, where
+    the renderer samples pixel centres; thin structures (branches) come out fat.
+    With `supersample` f > 1 the triangles are filled at f times the resolution
+    and a pixel is set when at least half of its f x f sub-pixels are, which
+    approximates pixel-centre coverage.
     """
-    if supersample > 1:
-        f = int(supersample)
-        kk = np.array(k, float)
-        kk[0, 0] *= f
-        kk[1, 1] *= f
-        kk[:2, 2] = (kk[:2, 2] + 0.5) * f - 0.5
-        big = _fill(triangles_world, cam_pos, cam_xmat, kk, (shape[0] * f, shape[1] * f))
-        votes = big.reshape(shape[0], f, shape[1], f).sum(axis=(1, 3), dtype=np.uint16)
-        return votes * 2 >= f * f
-    return _fill(triangles_world, cam_pos, cam_xmat, k, shape).astype(bool)
+    f = max(1, int(supersample))
+    if f == 1:
+        return _fill(triangles_cam, k, shape, dist, r_max).astype(bool)
+    kk = np.array(k, float)
+    kk[0, 0] *= f
+    kk[1, 1] *= f
+    kk[:2, 2] = (kk[:2, 2] + 0.5) * f - 0.5  # pixel centres stay at integer coordinates
+    big = _fill(triangles_cam, kk, (shape[0] * f, shape[1] * f), dist, r_max)
+    votes = big.reshape(shape[0], f, shape[1], f).sum(axis=(1, 3), dtype=np.uint16)
+    return votes * 2 >= f * f
 
 
-def _fill(triangles_world, cam_pos, cam_xmat, k, shape) -> np.ndarray:
+def _fill(cam, k, shape, dist=None, r_max=None) -> np.ndarray:
     """uint8 (H, W) mask: one fillConvexPoly per (near-clipped) triangle."""
     h, w = shape
     mask = np.zeros((h, w), np.uint8)
-    cam = world_to_camera(triangles_world, cam_pos, cam_xmat)
+    cam = np.asarray(cam, float)
     z = cam[..., 2]
     front = np.all(z > NEAR_M, axis=1)
     cross = ~front & np.any(z > NEAR_M, axis=1)
     lim = np.array([w, h]) * (1 << _SHIFT)
 
     def fixed_point(points: np.ndarray) -> np.ndarray:
-        uv, _ = cv2.projectPoints(points.reshape(-1, 3), np.zeros(3), np.zeros(3), k, None)
+        points = points.reshape(-1, 3)
+        if r_max is not None:  # onto the plane z = 1, clamped to the monotonic radius
+            xy = points[:, :2] / points[:, 2:3]
+            rad = np.hypot(xy[:, 0], xy[:, 1])
+            xy = xy * np.where(rad > r_max, r_max / np.maximum(rad, 1e-12), 1.0)[:, None]
+            points = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
+        uv, _ = cv2.projectPoints(points, np.zeros(3), np.zeros(3), k, dist)
         uv = np.clip(uv.reshape(-1, 2), -_LIMIT, _LIMIT)
         return np.round(uv * (1 << _SHIFT)).astype(np.int32)
 
