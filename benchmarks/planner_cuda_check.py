@@ -31,18 +31,16 @@ def main() -> int:
     if not torch.cuda.is_available():
         print("planner_cuda_check: no CUDA device here; nothing to check (exit 0).")
         return 0
-    import yaml
-
     from coralplan.planner import model as M
     from coralplan.planner.api import load_planner
     from coralplan.planner.data import read_split, training_records
     from coralplan.planner.parser import parse_plan
     from coralplan.planner.predict import run_planner
     from coralplan.planner.train import train_adapter
-    from coralplan.workflow import validate_config
+    from coralplan.workflow import load_config
     from tests.planner.fixtures import make_splits
 
-    config = validate_config(yaml.safe_load((REPO / "config/config.yaml").read_text()))
+    config = load_config()
     cfg = config["planner"]
     compute = {"device": "cuda", "dtype": "bfloat16"}
     print(f"device: {torch.cuda.get_device_name(0)}, torch {torch.__version__}")

@@ -170,6 +170,30 @@ def test_training_is_deterministic_and_adapter_reloads_identically(world, tmp_pa
         p1.predict(images[:2], texts)
 
 
+def test_bfloat16_training_and_inference_run_end_to_end(world, tmp_path):
+    # The paper profile's dtype; on CPU here, so the dtype handling of the cached vision
+    # features, the pixel values and generation is exercised without a GPU.
+    root, records = world
+    compute = {"device": "cpu", "dtype": "bfloat16"}
+    train_adapter(
+        base_dir=root / "base",
+        records=records,
+        data_root=root,
+        setting="full",
+        seed=42,
+        train_cfg={**TRAIN, "compute": compute},
+        lora_cfg=LORA,
+        out_dir=tmp_path / "adapters" / "full" / "seed42",
+        resolved={},
+    )
+    spec = {"name": "p", "kind": "adapter", "setting": "full", "seed": 42}
+    planner = load_planner(spec, root / "base", tmp_path / "adapters", compute=compute)
+    assert planner.model.dtype == torch.bfloat16
+    image = np.random.default_rng(1).integers(0, 255, (56, 56, 3), dtype=np.uint8)
+    (text,) = planner.predict([image], ["Map the reef area."])
+    assert parse_plan(text).accepted
+
+
 def test_lora_is_on_the_language_model_only(world):
     from coralplan.planner.train import lora_model
 
