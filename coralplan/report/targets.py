@@ -56,10 +56,6 @@ def factorial_scores(config: Mapping[str, Any], setting: str) -> str:
     return sim_targets.score_file(config, sim_planner(config), setting)
 
 
-def episodes_dir(config: Mapping[str, Any]) -> str:
-    return f"results/sim/{sim_planner(config)}/episodes"
-
-
 def episode_logs(config: Mapping[str, Any]) -> list[str]:
     """Every frozen episode log of the report's planner: the orbit-sweep figure picks one
     of them from the scores at run time, so all are its inputs."""

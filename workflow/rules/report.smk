@@ -65,7 +65,7 @@ if RT.enabled(config, "sim"):
             runtime=5,
         params:
             cfg=R_CFG,
-            episodes=RT.episodes_dir(config),
+            episodes=lambda wc, input: os.path.dirname(input.episodes[0]),
         shell:
             "python -m coralplan.report --threads {threads} fig-orbit --config-json {params.cfg:q}"
             " --scores {input.scores} --episodes-dir {params.episodes}"
