@@ -24,7 +24,6 @@ from coralplan.hardware.logformat import Y_UP_TO_Z_UP, HardwareLog, RigidBodyTra
 from coralplan.hardware.projection import (
     OPENCV_TO_MUJOCO_CAM,
     camera_pose,
-    mat_to_quat_wxyz,
     mocap_to_world,
     project_mask,
     valid_normalised_radius,
@@ -136,8 +135,8 @@ def merge_log(log: HardwareLog, settings: MergeSettings) -> tuple[pd.DataFrame, 
     cam_q = np.full((n, 4), np.nan)
     tgt_q = np.full((n, 4), np.nan)
     if valid.any():
-        cam_q[valid] = mat_to_quat_wxyz(cam_rot[valid] @ OPENCV_TO_MUJOCO_CAM)
-        tgt_q[valid] = mat_to_quat_wxyz(tgt_rot[valid])
+        cam_q[valid] = geometry.mat_to_quat(cam_rot[valid] @ OPENCV_TO_MUJOCO_CAM)
+        tgt_q[valid] = geometry.mat_to_quat(tgt_rot[valid])
 
     survey_world = survey_target = None
     if ep.get("survey_axis") is not None:

@@ -8,20 +8,11 @@ R_mujoco = R_opencv @ diag(1, -1, -1).
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from coralplan.hardware.logformat import Y_UP_TO_Z_UP, Calibration, TargetGeometry
-from coralplan.scoring.geometry import quat_to_mat
+from coralplan.scoring.geometry import mat_to_quat, quat_to_mat
 
 OPENCV_TO_MUJOCO_CAM = np.diag([1.0, -1.0, -1.0])
-
-
-def mat_to_quat_wxyz(rot: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) -> (..., 4) unit quaternions (w, x, y, z) with w >= 0."""
-    xyzw = Rotation.from_matrix(np.asarray(rot, float).reshape(-1, 3, 3)).as_quat()
-    wxyz = np.concatenate([xyzw[:, 3:], xyzw[:, :3]], axis=1)
-    wxyz *= np.where(wxyz[:, :1] < 0, -1.0, 1.0)
-    return wxyz.reshape(*np.shape(rot)[:-2], 4)
 
 
 def xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
@@ -46,7 +37,7 @@ def world_to_mocap(pos: np.ndarray, rot: np.ndarray, up_axis: str = "y"):
     if up_axis == "y":
         a = Y_UP_TO_Z_UP
         pos, rot = pos @ a, a.T @ rot @ a
-    wxyz = mat_to_quat_wxyz(rot)
+    wxyz = mat_to_quat(rot)
     return pos, np.concatenate([wxyz[..., 1:], wxyz[..., :1]], axis=-1)
 
 

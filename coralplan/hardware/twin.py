@@ -44,9 +44,9 @@ from scipy.spatial.transform import Rotation
 
 from coralplan.hardware import logformat as lf
 from coralplan.hardware import targets as hwt
-from coralplan.hardware.projection import mat_to_quat_wxyz, world_to_mocap
+from coralplan.hardware.projection import world_to_mocap
 from coralplan.io import atomic_dir, write_parquet
-from coralplan.scoring.geometry import quat_to_mat
+from coralplan.scoring.geometry import mat_to_quat, quat_to_mat
 
 VELOCITY_FILTER = 0.2  # EMA weight of a new mocap velocity difference (100 Hz: ~45 ms)
 SYNC_STROBES_S = (0.1, 1.1, 2.1)  # sim times of the strobe flashes seen on both clocks
@@ -375,7 +375,7 @@ def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path:
 
         # The mapper sees the target and the start pose through mocap noise.
         tpos, trot = _noisy_poses(info.pose.pos[None], info.pose.rot[None], twin, rng)
-        target_meas = Pose(tpos[0], mat_to_quat_wxyz(trot[0]))
+        target_meas = Pose(tpos[0], mat_to_quat(trot[0]))
         start_meas = cam_start + twin["mocap_pos_sd_m"] * rng.standard_normal(3)
         executed = plan["primitive"] if plan["executable"] else None
         if executed is not None:
@@ -465,9 +465,7 @@ def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path:
     dist_cal = dist_true.copy()
     dist_cal[0] *= 1 + k1_e
     dist_cal[1] = -dist_cal[0] / 4
-    calib = lf.Calibration(
-        shape[1], shape[0], k_cal, dist_cal, cam_pos_b, mat_to_quat_wxyz(cam_rot_b)
-    )
+    calib = lf.Calibration(shape[1], shape[0], k_cal, dist_cal, cam_pos_b, mat_to_quat(cam_rot_b))
     colony = _colony(tid)
     geometry = lf.TargetGeometry(tid, colony.reference_point(), colony.vertices, colony.faces)
     survey_axis = None

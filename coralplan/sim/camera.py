@@ -34,15 +34,6 @@ def intrinsics_cv(fovy_deg: float, width: int, height: int) -> np.ndarray:
     return np.array([[fy, 0, (width - 1) / 2], [0, fy, (height - 1) / 2], [0, 0, 1.0]])
 
 
-def mat_to_quat(r: np.ndarray) -> np.ndarray:
-    """Rotation matrix -> unit quaternion (w, x, y, z) with w >= 0."""
-    import mujoco
-
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.asarray(r, float).ravel())
-    return q if q[0] >= 0 else -q
-
-
 def world_to_camera(points: np.ndarray, cam_pos: np.ndarray, cam_xmat: np.ndarray) -> np.ndarray:
     """World points (..., 3) -> OpenCV camera frame (x right, y down, z forward)."""
     r_wc = np.asarray(cam_xmat, float).reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])

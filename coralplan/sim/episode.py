@@ -329,7 +329,7 @@ def plain(d: dict[str, Any]) -> dict[str, Any]:
 
 def _log_frame(pool, tid, index, t, traj, cmd, executed, ep) -> dict[str, Any]:
     pos, xmat = pool.camera_pose()
-    quat = cam_mod.mat_to_quat(xmat)
+    quat = geometry.mat_to_quat(xmat)
     info = pool.targets[tid]
     obs = pool.observed_mask(tid)
     ref = pool.reference_mask(tid)

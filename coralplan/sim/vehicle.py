@@ -23,18 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from coralplan.scoring.geometry import quat_to_mat
 from coralplan.sim.scene import GRAVITY, VEHICLE, thrusters
-
-
-def _quat_to_mat(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q / np.linalg.norm(q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
@@ -106,7 +96,7 @@ class Vehicle:
     def state(self, data) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(position, rotation matrix body->world, linear velocity world, angular velocity body)."""
         pos = np.array(data.qpos[self.qpos : self.qpos + 3])
-        rot = _quat_to_mat(np.array(data.qpos[self.qpos + 3 : self.qpos + 7]))
+        rot = quat_to_mat(np.array(data.qpos[self.qpos + 3 : self.qpos + 7]))
         # Free joint: linear velocity in the world frame, angular in the body frame.
         vel = np.array(data.qvel[self.qvel : self.qvel + 3])
         omega = np.array(data.qvel[self.qvel + 3 : self.qvel + 6])

@@ -9,7 +9,8 @@ import pandas as pd
 import pytest
 
 from coralplan.hardware import logformat as lf
-from coralplan.hardware.projection import mat_to_quat_wxyz, world_to_mocap
+from coralplan.hardware.projection import world_to_mocap
+from coralplan.scoring.geometry import mat_to_quat
 
 # Camera 0.2 m ahead of the vehicle origin, looking along vehicle +x (OpenCV axes).
 R_VEHICLE_CAMERA = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
@@ -25,7 +26,7 @@ def square_geometry(half: float = 0.1) -> lf.TargetGeometry:
 
 
 def calibration(dist=(0.0, 0.0, 0.0, 0.0, 0.0)) -> lf.Calibration:
-    q = mat_to_quat_wxyz(R_VEHICLE_CAMERA)
+    q = mat_to_quat(R_VEHICLE_CAMERA)
     return lf.Calibration(W, H, K, np.asarray(dist, float), np.array([0.2, 0.0, 0.0]), q)
 
 
