@@ -164,11 +164,12 @@ def plan_all(
     """One batched planner run over every initial frame (the simulator's own helper)."""
     from coralplan.io import read_parquet, write_parquet
     from coralplan.planner.api import load_planner
+    from coralplan.planner.targets import inference_options
     from coralplan.runtime import pin_threads
     from coralplan.sim.__main__ import run_planner
 
     spec = hwt.planner_spec(config)
-    planner = load_planner(spec, base_dir, adapters_dir)
+    planner = load_planner(spec, base_dir, adapters_dir, **inference_options(config))
     pin_threads(int(config["threads_per_job"]))  # torch may be imported now
     plans = run_planner(planner, read_parquet(Path(frames_dir) / "frames.parquet"), frames_dir)
     write_parquet(out, plans, metadata={"planner": spec})

@@ -89,10 +89,7 @@ def cmd_predict(args) -> None:
         spec,
         args.base_dir,
         args.adapters_dir,
-        constrained=infer["constrained"],
-        batch_size=infer["batch_size"],
-        max_new_tokens=infer["max_new_tokens"],
-        compute=infer.get("compute"),
+        **infer,
     )
     use_image = setting_uses_image(args.setting)
     root = Path(args.out_root)

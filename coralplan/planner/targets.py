@@ -26,6 +26,17 @@ def data_root(config: Mapping[str, Any]) -> str:
     return "results/data"
 
 
+def inference_options(config: Mapping[str, Any]) -> dict[str, Any]:
+    """The planner's decoding options, as `api.load_planner` keywords: every stage that runs
+    the planner (offline predictions, sim and hardware plans) decodes the same way."""
+    planner = config["planner"]
+    return {
+        "constrained": planner["constrained"],
+        "compute": planner["compute"],
+        **planner["inference"],
+    }
+
+
 def adapter_name(setting: str, seed: int) -> str:
     return f"{setting}-seed{int(seed)}"
 

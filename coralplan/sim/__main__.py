@@ -126,10 +126,7 @@ def cmd_plans(args) -> None:
         spec,
         args.base_dir,
         args.adapters_dir,
-        constrained=infer["constrained"],
-        batch_size=infer["batch_size"],
-        max_new_tokens=infer["max_new_tokens"],
-        compute=infer.get("compute"),
+        **infer,
     )
     from coralplan.runtime import pin_threads
 

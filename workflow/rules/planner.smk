@@ -11,14 +11,7 @@ P_CF_SPLIT = P_CFG["counterfactual"]["split"]
 P_SPLIT_FILES = sorted(
     {f"{PT.SPLITS_DIR}/{s}.parquet" for s in [*P_SPLITS, P_CF_SPLIT]}
 )
-P_INFER = json.dumps(
-    {
-        "constrained": P_CFG["constrained"],
-        "compute": P_CFG["compute"],
-        **P_CFG["inference"],
-    },
-    sort_keys=True,
-)
+P_INFER = json.dumps(PT.inference_options(config), sort_keys=True)
 P_TABLE_CFG = json.dumps({"data": config["data"], "planner": P_CFG}, sort_keys=True)
 
 

@@ -20,14 +20,7 @@ S_EPISODE_CFG = json.dumps(
 )
 
 # The offline predictions' inference options, so sim plans decode the same way.
-S_INFER = json.dumps(
-    {
-        "constrained": config["planner"]["constrained"],
-        "compute": config["planner"]["compute"],
-        **config["planner"]["inference"],
-    },
-    sort_keys=True,
-)
+S_INFER = json.dumps(S_PT.inference_options(config), sort_keys=True)
 
 
 wildcard_constraints:
