@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The project's test command (what .ci/run calls): installs, then lint and
-# format checks, the unit tests, a dry run of the full default DAG, a real run
-# of the small CI subset, and the SLURM cluster check of the same subset.
+# format checks, a dry run of the full default DAG, a real run of the small CI
+# subset, the unit tests, and the SLURM cluster check of the same subset.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install.sh
@@ -17,11 +17,14 @@ echo "== lint and format"
 echo "== dry run of the full default DAG"
 "$bin/snakemake" -n --quiet rules
 
-echo "== unit tests"
-"$bin/pytest" -q
-
+# The subset runs before the unit tests: the rerun-scope tests dry-run config
+# changes on this finished run (tests/test_workflow.py).
+subset=${CORALPLAN_SUBSET_DIR:-/tmp/coralplan-ci-subset}
 echo "== the CI subset, for real"
-bash scripts/run_subset.sh "${CORALPLAN_SUBSET_DIR:-/tmp/coralplan-ci-subset}"
+bash scripts/run_subset.sh "$subset"
+
+echo "== unit tests"
+CORALPLAN_FINISHED_SUBSET="$subset" "$bin/pytest" -q
 
 if [ "${CORALPLAN_SKIP_CLUSTER:-0}" != 1 ] && [ -x scripts/slurm/ci_cluster_test.sh ]; then
   echo "== the CI subset through a real SLURM on loopback"

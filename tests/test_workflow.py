@@ -1,5 +1,6 @@
 """The Snakefile parses, validates config before any job, and builds the DAG."""
 
+import os
 import shutil
 import subprocess
 import sys
@@ -74,3 +75,85 @@ def test_paper_profile_needs_the_base_model_folder(tree, tmp_path):
     (base / "config.json").write_text("{}")
     result = run_snakemake(tree, *args)
     assert result.returncode == 0, result.stderr[-2000:]
+
+
+# -- Rerun scope: on a finished CI-subset run, a config change schedules only the jobs
+# that read the changed keys (params are job-scoped; see workflow/common.smk).
+
+CI_CONFIG = "config/ci.yaml"
+
+
+@pytest.fixture(scope="module")
+def finished_subset(tmp_path_factory):
+    """A finished CI-subset run of this tree: the one scripts/test.sh made just before
+    ($CORALPLAN_FINISHED_SUBSET), else a fresh run (a few minutes)."""
+    given = os.environ.get("CORALPLAN_FINISHED_SUBSET")
+    if given:
+        tree = Path(given)
+    else:
+        tree = tmp_path_factory.mktemp("subset") / "tree"
+        subprocess.run(
+            ["bash", str(REPO_ROOT / "scripts" / "run_subset.sh"), str(tree), "--quiet"],
+            check=True,
+            env={**os.environ, "PYTHONPATH": str(tree)},
+        )
+    result = run_snakemake(tree, "-n", "--configfile", CI_CONFIG)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "Nothing to be done" in result.stdout + result.stderr, (
+        f"{tree} is not a finished CI-subset run of this checkout"
+    )
+    return tree
+
+
+def rerun_jobs(tree: Path, extra_config: str, tmp_path: Path) -> dict[str, int]:
+    """Rule -> number of jobs a dry run schedules with `extra_config` on top of the CI subset."""
+    extra = tmp_path / "extra.yaml"
+    extra.write_text(extra_config)
+    result = run_snakemake(tree, "-n", "--quiet", "rules", "--configfile", CI_CONFIG, str(extra))
+    assert result.returncode == 0, result.stderr[-2000:]
+    jobs = {}
+    for line in (result.stdout + result.stderr).splitlines():
+        fields = line.split()
+        if len(fields) == 2 and fields[1].isdigit() and fields[0] not in ("total", "all"):
+            jobs[fields[0]] = int(fields[1])
+    return jobs
+
+
+def test_a_new_threshold_setting_reruns_only_scoring_and_report(finished_subset, tmp_path):
+    jobs = rerun_jobs(
+        finished_subset,
+        "scoring:\n  settings:\n    Loose:\n"
+        "      {patch_min_fraction: 0.75, patch_tolerance_m: 0.06, survey_min_span_m: 3.4}\n",
+        tmp_path,
+    )
+    # Its own rescoring of both cohorts, then Table III, the margins and the figures.
+    assert jobs.get("scoring_sim") == 2, jobs
+    assert "scoring_sim_table_sensitivity" in jobs, jobs
+    assert {rule.split("_")[0] for rule in jobs} <= {"scoring", "report"}, jobs
+    assert "scoring_sim_table_exec" not in jobs, jobs  # Table II reads the main setting
+
+
+def test_a_new_training_seed_reruns_only_the_planner_tables(finished_subset, tmp_path):
+    jobs = rerun_jobs(finished_subset, "planner:\n  seeds: [42, 43]\n", tmp_path)
+    # One adapter per setting for seed 43, their predictions, the scores and Table I.
+    assert jobs.get("planner_train") == 3, jobs
+    assert jobs.get("planner_predict_full") == 1 and jobs.get("planner_predict") == 2, jobs
+    assert "planner_table" in jobs and "report_compare" in jobs, jobs
+    assert {rule.split("_")[0] for rule in jobs} <= {"planner", "report"}, jobs
+    # Simulation and hardware run the seed-42 planner only.
+    assert not any(rule.startswith(("sim_", "hardware_", "scoring_")) for rule in jobs), jobs
+
+
+def test_a_changed_twin_parameter_reruns_only_hardware_and_report(finished_subset, tmp_path):
+    jobs = rerun_jobs(finished_subset, "hardware:\n  twin:\n    current_mps: 0.02\n", tmp_path)
+    assert jobs.get("hardware_emulate") == 3 and jobs.get("hardware_merge") == 3, jobs
+    assert "hardware_paired" in jobs, jobs
+    assert {rule.split("_")[0] for rule in jobs} <= {"hardware", "report"}, jobs
+    # The planner's plans and the simulated counterparts do not read the twin.
+    assert "hardware_plans" not in jobs and "hardware_simulate" not in jobs, jobs
+
+
+def test_a_changed_figure_dpi_reruns_only_the_figures(finished_subset, tmp_path):
+    jobs = rerun_jobs(finished_subset, "report:\n  dpi: 120\n", tmp_path)
+    assert jobs, "a new dpi must redraw the figures"
+    assert all(rule.startswith("report_fig_") for rule in jobs), jobs
