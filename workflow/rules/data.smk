@@ -9,6 +9,8 @@ rule data_records:
         images=directory("results/data/images"),
     log:
         "results/logs/data/records.log",
+    benchmark:
+        "results/benchmarks/data/records.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
@@ -72,6 +74,8 @@ rule data_dhash:
         tex="results/data/dhash_report.tex",
     log:
         "results/logs/data/dhash.log",
+    benchmark:
+        "results/benchmarks/data/dhash.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1

@@ -52,6 +52,8 @@ rule hardware_frames:
         index="results/hardware/frames/frames.parquet",
     log:
         "results/logs/hardware/frames.log",
+    benchmark:
+        "results/benchmarks/hardware/frames.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
@@ -74,6 +76,8 @@ rule hardware_plans:
         "results/hardware/plans.parquet",
     log:
         "results/logs/hardware/plans.log",
+    benchmark:
+        "results/benchmarks/hardware/plans.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: config["threads_per_job"]
@@ -96,6 +100,8 @@ if not hwt.uses_real_logs(config):
             directory("results/hardware/logs/hw-{pair_id}"),
         log:
             "results/logs/hardware/emulate/{pair_id}.log",
+        benchmark:
+            "results/benchmarks/hardware/emulate/{pair_id}.tsv"
         conda:
             "../envs/coralplan.yaml"
         threads: 1
@@ -119,6 +125,8 @@ rule hardware_merge:
         report="results/hardware/merge/{hw_id}.json",
     log:
         "results/logs/hardware/merge/{hw_id}.log",
+    benchmark:
+        "results/benchmarks/hardware/merge/{hw_id}.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
@@ -141,6 +149,8 @@ rule hardware_simulate:
         "results/hardware/sim/episodes/simhw-{pair_id}.parquet",
     log:
         "results/logs/hardware/simulate/{pair_id}.log",
+    benchmark:
+        "results/benchmarks/hardware/simulate/{pair_id}.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1

@@ -33,6 +33,8 @@ rule planner_pretrain_data:
         images=directory(f"{PT.PRETRAIN_DIR}/images"),
     log:
         "results/logs/planner/pretrain_data.log",
+    benchmark:
+        "results/benchmarks/planner/pretrain_data.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
@@ -56,7 +58,7 @@ rule planner_pretrain:
     log:
         "results/logs/planner/pretrain.log",
     benchmark:
-        "results/benchmarks/planner_pretrain.tsv"
+        "results/benchmarks/planner/pretrain.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: P_CFG["pretrain"]["threads"]
@@ -100,6 +102,8 @@ rule planner_train:
         resolved=f"{PT.ADAPTERS_DIR}/{{setting}}/seed{{seed}}/resolved_config.json",
     log:
         "results/logs/planner/train_{setting}_seed{seed}.log",
+    benchmark:
+        "results/benchmarks/planner/train/{setting}-seed{seed}.tsv"
     wildcard_constraints:
         setting="full|instruction_only|image_only",
     conda:
@@ -137,6 +141,8 @@ rule planner_predict_full:
         probes=f"{P_DIR}/counterfactual/full-seed{{seed}}.parquet",
     log:
         "results/logs/planner/predict_full_seed{seed}.log",
+    benchmark:
+        "results/benchmarks/planner/predict_full/seed{seed}.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: P_THREADS
@@ -174,6 +180,8 @@ rule planner_predict:
         probes=f"{P_DIR}/counterfactual/{{setting}}-seed{{seed}}.parquet",
     log:
         "results/logs/planner/predict_{setting}_seed{seed}.log",
+    benchmark:
+        "results/benchmarks/planner/predict/{setting}-seed{seed}.tsv"
     wildcard_constraints:
         setting="instruction_only|image_only",
     conda:
@@ -310,6 +318,8 @@ rule planner_diagnostics:
         multiext(f"{PT.TABLES_DIR}/planner_diagnostics", ".tex", ".md", ".csv"),
     log:
         "results/logs/planner/diagnostics.log",
+    benchmark:
+        "results/benchmarks/planner/diagnostics.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: P_THREADS

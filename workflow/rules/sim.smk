@@ -80,6 +80,8 @@ rule sim_frames:
         ST.frames(config),
     log:
         "results/logs/sim/frames.log",
+    benchmark:
+        "results/benchmarks/sim/frames.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
@@ -103,6 +105,8 @@ rule sim_plans:
         "results/sim/{planner}/plans.parquet",
     log:
         "results/logs/sim/{planner}/plans.log",
+    benchmark:
+        "results/benchmarks/sim/plans/{planner}.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: THREADS
@@ -140,7 +144,7 @@ rule sim_episode_batch:
     log:
         "results/logs/sim/{planner}/episodes/{target}-{primitive}.log",
     benchmark:
-        "results/benchmarks/sim/{planner}/{target}-{primitive}.tsv"
+        "results/benchmarks/sim/episode_batch/{planner}/{target}-{primitive}.tsv"
     wildcard_constraints:
         target=r"[A-Za-z0-9]+",
         primitive=r"[a-z_]+",
@@ -170,6 +174,8 @@ rule sim_episode:
         "results/sim/{planner}/episodes/{eid}.parquet",
     log:
         "results/logs/sim/{planner}/episodes/{eid}.log",
+    benchmark:
+        "results/benchmarks/sim/episode/{planner}/{eid}.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
