@@ -1,76 +1,86 @@
-"""Per-rule job wall times from a Snakemake log (the README's per-job table).
+"""Per-rule job wall times and memory from Snakemake's benchmark files (the README's per-job table).
 
-    python benchmarks/cluster_jobs.py .snakemake/log/<run>.snakemake.log [--markdown]
+    python benchmarks/cluster_jobs.py [results/benchmarks] [--markdown]
 
-Reads the `[timestamp]` + `rule X:`/`localrule X:` + `jobid: N` blocks and the
-`Finished jobid: N (Rule: X)` lines Snakemake writes for every job and prints,
-per rule, the number of jobs and the median and maximum wall time in seconds
-(start of the job to Snakemake noticing it finished). Under SLURM these are
-group/submission times, so run it on a local run (`--cores 1` for times free of
-contention between jobs). Prints figures; not a test.
+Every heavy rule `<stage>_<name>` has a `benchmark:` directive writing
+`results/benchmarks/<stage>/<name>[/<wildcards>].tsv` (tests/cluster checks the
+layout), so a file's first two path parts name its rule. Snakemake writes one
+row per run of the job: `s` (wall seconds of the job's command), `max_rss`
+(MB), ... Prints, per rule, the number of jobs, the median, maximum and total
+of `s` and the largest `max_rss`. The times are the command's own, so they
+read the same for a local run and for jobs inside SLURM group jobs; run with
+`--cores 1` for times free of contention between jobs. Prints figures; not a test.
 """
 
 from __future__ import annotations
 
 import argparse
-import re
+import csv
 import statistics
 import sys
-from datetime import datetime
+from dataclasses import dataclass, field
 from pathlib import Path
 
-STAMP = re.compile(r"^\s*\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]")
-START = re.compile(r"^\s*(?:local)?rule (\w+):")
-JOBID = re.compile(r"^\s*jobid: (\d+)")
-FINISH = re.compile(r"^\s*Finished jobid: (\d+) \(Rule: (\w+)\)")
+
+@dataclass
+class RuleRuns:
+    seconds: list[float] = field(default_factory=list)
+    # Snakemake writes NA where a job ended before its first memory sample.
+    max_rss_mb: list[float] = field(default_factory=list)
 
 
-def job_times(lines: list[str]) -> dict[str, list[float]]:
-    """Rule -> wall seconds of each of its jobs in the log."""
-    stamp: datetime | None = None
-    pending_rule: str | None = None
-    started: dict[str, tuple[str, datetime]] = {}
-    times: dict[str, list[float]] = {}
-    for line in lines:
-        if m := STAMP.match(line):
-            stamp = datetime.strptime(" ".join(m.group(1).split()), "%a %b %d %H:%M:%S %Y")
-            continue
-        if m := START.match(line):
-            pending_rule = m.group(1)
-            continue
-        if (m := JOBID.match(line)) and pending_rule and stamp:
-            started[m.group(1)] = (pending_rule, stamp)
-            pending_rule = None
-            continue
-        if (m := FINISH.match(line)) and stamp:
-            rule, t0 = started.pop(m.group(1), (m.group(2), None))
-            if t0 is not None:
-                times.setdefault(rule, []).append((stamp - t0).total_seconds())
-    return times
+def rule_of(tsv: Path, root: Path) -> str:
+    """The rule whose benchmark file this is: <root>/<stage>/<name>[/...].tsv."""
+    stage, name = tsv.relative_to(root).parts[:2]
+    return f"{stage}_{name.removesuffix('.tsv')}"
+
+
+def read_benchmarks(root: Path) -> dict[str, RuleRuns]:
+    """Rule -> the `s` and `max_rss` of every run in its benchmark files under root."""
+    runs: dict[str, RuleRuns] = {}
+    for tsv in sorted(root.rglob("*.tsv")):
+        with open(tsv, encoding="utf-8", newline="") as fh:
+            rows = list(csv.DictReader(fh, delimiter="\t"))
+        rule = runs.setdefault(rule_of(tsv, root), RuleRuns())
+        for row in rows:
+            rule.seconds.append(float(row["s"]))
+            if row["max_rss"] != "NA":
+                rule.max_rss_mb.append(float(row["max_rss"]))
+    return runs
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("log", type=Path)
+    ap.add_argument("root", type=Path, nargs="?", default=Path("results/benchmarks"))
     ap.add_argument("--markdown", action="store_true", help="print a Markdown table")
     args = ap.parse_args(argv)
-    times = job_times(args.log.read_text(encoding="utf-8", errors="replace").splitlines())
-    if not times:
-        print(f"no finished jobs found in {args.log}", file=sys.stderr)
+    runs = read_benchmarks(args.root)
+    if not any(r.seconds for r in runs.values()):
+        print(f"no benchmark files under {args.root}", file=sys.stderr)
         return 1
     rows = [
-        (rule, len(ts), statistics.median(ts), max(ts), sum(ts))
-        for rule, ts in sorted(times.items())
+        (
+            rule,
+            len(r.seconds),
+            statistics.median(r.seconds),
+            max(r.seconds),
+            sum(r.seconds),
+            f"{max(r.max_rss_mb):.0f}" if r.max_rss_mb else "NA",
+        )
+        for rule, r in sorted(runs.items())
+        if r.seconds
     ]
     if args.markdown:
-        print("| rule | jobs | median s/job | max s/job | total s |")
-        print("|---|---:|---:|---:|---:|")
-        for rule, n, med, mx, tot in rows:
-            print(f"| `{rule}` | {n} | {med:.0f} | {mx:.0f} | {tot:.0f} |")
+        print("| rule | jobs | median s/job | max s/job | total s | max RSS MB |")
+        print("|---|---:|---:|---:|---:|---:|")
+        for rule, n, med, mx, tot, rss in rows:
+            print(f"| `{rule}` | {n} | {med:.0f} | {mx:.0f} | {tot:.0f} | {rss} |")
     else:
-        print(f"{'rule':40s} {'jobs':>5s} {'median_s':>9s} {'max_s':>7s} {'total_s':>8s}")
-        for rule, n, med, mx, tot in rows:
-            print(f"{rule:40s} {n:5d} {med:9.1f} {mx:7.1f} {tot:8.1f}")
+        print(
+            f"{'rule':40s} {'jobs':>5s} {'median_s':>9s} {'max_s':>7s} {'total_s':>8s} {'max_rss_mb':>10s}"
+        )
+        for rule, n, med, mx, tot, rss in rows:
+            print(f"{rule:40s} {n:5d} {med:9.1f} {mx:7.1f} {tot:8.1f} {rss:>10s}")
     return 0
 
 

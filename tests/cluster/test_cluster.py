@@ -47,6 +47,15 @@ def _profile(name: str) -> dict:
         return yaml.safe_load(fh)
 
 
+def _rule_blocks():
+    """(rule file, rule name, the rule's text) of every rule in workflow/rules."""
+    for smk in sorted(RULES_DIR.glob("*.smk")):
+        text = smk.read_text(encoding="utf-8")
+        for block in re.split(r"\n(?=[ \t]*rule \w+:)", text):
+            if m := re.match(r"\s*rule (\w+):", block):
+                yield smk, m.group(1), block
+
+
 def _workflow_rules() -> tuple[set[str], set[str]]:
     by_stage, local = groups.stage_rules(RULES_DIR)
     return {r for rules in by_stage.values() for r in rules}, local
@@ -88,13 +97,11 @@ def test_paper_profile_gives_every_planner_loading_rule_a_gpu():
     }
     # Rules whose command loads the planner model (the 7B at paper scale):
     # they pass a base-model folder to their command.
-    loading = set()
-    for smk in RULES_DIR.glob("*.smk"):
-        text = smk.read_text(encoding="utf-8")
-        for block in re.split(r"\n(?=[ \t]*rule \w+:)", text):
-            m = re.match(r"\s*rule (\w+):", block)
-            if m and re.search(r"--base-dir|planner_files\(config\)", block):
-                loading.add(m.group(1))
+    loading = {
+        rule
+        for _, rule, block in _rule_blocks()
+        if re.search(r"--base-dir|planner_files\(config\)", block)
+    }
     assert loading, "found no planner-loading rule; has the rule layout changed?"
     assert loading <= gpu_rules, f"no GPU request for {sorted(loading - gpu_rules)}"
 
@@ -163,21 +170,61 @@ def test_groups_cover_the_real_workflow():
     assert not grouped & local
 
 
-def test_job_times_parser():
-    log = """
-[Sun Dec 13 04:27:27 2026]
-localrule sim_manifest:
-    output: x
-    jobid: 5
-[Sun Dec 13 04:27:27 2026]
-rule data_records:
-    jobid: 2
-[Sun Dec 13 04:27:31 2026]
-Finished jobid: 5 (Rule: sim_manifest)
-[Sun Dec 13 04:27:47 2026]
-Finished jobid: 2 (Rule: data_records)
-""".splitlines()
-    assert cluster_jobs.job_times(log) == {"sim_manifest": [4.0], "data_records": [20.0]}
+# The rules the issue asks a benchmark of: training, prediction, frames, episodes,
+# twin, merge, records and the dHash check.
+BENCHMARKED = {
+    "data_records",
+    "data_dhash",
+    "planner_pretrain_data",
+    "planner_pretrain",
+    "planner_train",
+    "planner_predict_full",
+    "planner_predict",
+    "planner_diagnostics",
+    "sim_frames",
+    "sim_plans",
+    "sim_episode_batch",
+    "sim_episode",
+    "hardware_frames",
+    "hardware_plans",
+    "hardware_emulate",
+    "hardware_merge",
+    "hardware_simulate",
+}
+
+
+def test_benchmark_files_name_their_rule():
+    # benchmarks/cluster_jobs.py maps a benchmark file to its rule by its path.
+    patterns = {}
+    for _, rule, block in _rule_blocks():
+        if m := re.search(r'\n\s*benchmark:\s*\n\s*"([^"]+)"', block):
+            patterns[rule] = m.group(1)
+    assert BENCHMARKED <= set(patterns), f"no benchmark: in {sorted(BENCHMARKED - set(patterns))}"
+    root = Path("results/benchmarks")
+    for rule, pattern in patterns.items():
+        path = Path(re.sub(r"\{\w+\}", "x", pattern))
+        assert path.suffix == ".tsv" and path.is_relative_to(root), (rule, pattern)
+        assert cluster_jobs.rule_of(path, root) == rule, (rule, pattern)
+
+
+def test_read_benchmarks(tmp_path):
+    header = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+    files = {
+        "sim/episode_batch/reference/T1-orbit.tsv": "2.89\t0:00:02\t334.99\t1\t1\t1\t0\t0\t33\t1.3\n",
+        "sim/episode_batch/reference/T1-patch.tsv": "4.00\t0:00:04\t300.00\t1\t1\t1\t0\t0\t33\t1.3\n",
+        "data/records.tsv": "20.5\t0:00:20\tNA\tNA\tNA\tNA\tNA\tNA\tNA\tNA\n",
+    }
+    for name, row in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(header + row)
+    runs = cluster_jobs.read_benchmarks(tmp_path)
+    assert sorted(runs) == ["data_records", "sim_episode_batch"]
+    assert runs["sim_episode_batch"].seconds == [2.89, 4.0]
+    assert runs["sim_episode_batch"].max_rss_mb == [334.99, 300.0]
+    assert runs["data_records"].seconds == [20.5]
+    assert runs["data_records"].max_rss_mb == []
+    assert cluster_jobs.main([str(tmp_path), "--markdown"]) == 0
+    assert cluster_jobs.main([str(tmp_path / "none")]) == 1
 
 
 @pytest.mark.parametrize("script", sorted(p.name for p in SLURM_DIR.glob("*.sh")))
