@@ -4,7 +4,8 @@
 #
 # Self-contained (replaces profiles/default, like profiles/slurm). Every rule
 # that loads the Qwen2.5-VL-7B planner asks for one GPU here; all other rules
-# keep the threads, mem_mb and runtime they declare. Fill in what is marked
+# keep the threads, mem_mb and runtime they declare (or default-resources
+# below gives them). Fill in what is marked
 # SITE (README.md, "Running on a SLURM cluster").
 executor: slurm
 jobs: 200
@@ -23,8 +24,10 @@ default-resources:
   # SITE: the CPU partition and the account.
   # slurm_partition: "<cpu partition>"
   # slurm_account: "<account>"
-  mem_mb: 4000
-  runtime: 60
+  # What a rule without a `resources:` block asks for: as in profiles/default
+  # (larger values are fine, smaller ones would starve those rules).
+  mem_mb: 1000
+  runtime: 5
 
 # The planner-loading rules: training (planner_train, 12-h limit and 64 GB from
 # planner.resources in config/paper.yaml), inference (planner_predict_full,

@@ -3,8 +3,9 @@
 #   snakemake --workflow-profile profiles/slurm [--configfile config/ci.yaml]
 #
 # `--workflow-profile` replaces profiles/default (same run behaviour is
-# repeated below). Every rule declares its own threads, mem_mb and runtime
-# (minutes); the plugin turns them into --cpus-per-task, --mem and -t.
+# repeated below). Every rule declares its threads; mem_mb and runtime
+# (minutes) come from its `resources:` block or from default-resources below.
+# The plugin turns them into --cpus-per-task, --mem and -t.
 # What your site must fill in is marked SITE; see "Running on a SLURM cluster"
 # in README.md.
 executor: slurm
@@ -31,10 +32,10 @@ default-resources:
   # an account (or pass `slurm-no-account: true` where none is needed).
   # slurm_partition: "<partition>"
   # slurm_account: "<account>"
-  # Fallbacks for a rule that declares none (every coralplan rule declares
-  # both).
-  mem_mb: 2000
-  runtime: 30
+  # What a rule without a `resources:` block asks for: as in profiles/default
+  # (larger values are fine, smaller ones would starve those rules).
+  mem_mb: 1000
+  runtime: 5
 
 # SITE: GPU requests. The default config (tiny planner) needs no GPU; the
 # paper-scale profile (profiles/paper-slurm) asks for one in the planner

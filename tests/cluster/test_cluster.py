@@ -64,9 +64,11 @@ def _workflow_rules() -> tuple[set[str], set[str]]:
 def test_default_profile_is_local_and_minimal():
     prof = _profile("default")
     # Loaded automatically and merged over any --profile: it must not pick an
-    # executor or resources that would override a cluster profile.
-    for key in ("executor", "default-resources", "set-resources", "jobs", "set-threads"):
+    # executor, job limits or per-rule resources that would override a cluster
+    # profile; its default-resources are the rules' own needs, nothing site-specific.
+    for key in ("executor", "set-resources", "jobs", "set-threads"):
         assert key not in prof, f"profiles/default sets {key}"
+    assert set(prof["default-resources"]) == {"mem_mb", "runtime"}
     assert prof["rerun-incomplete"] is True
     assert prof["keep-going"] is False
 
@@ -106,18 +108,53 @@ def test_paper_profile_gives_every_planner_loading_rule_a_gpu():
     assert loading <= gpu_rules, f"no GPU request for {sorted(loading - gpu_rules)}"
 
 
-def test_every_rule_declares_threads_mem_and_runtime():
+def test_every_rule_declares_threads_log_and_resources_or_takes_the_default():
+    default = _profile("default")["default-resources"]
     missing = []
-    for smk in RULES_DIR.glob("*.smk"):
-        text = smk.read_text(encoding="utf-8")
-        for block in re.split(r"\n(?=[ \t]*rule \w+:)", text):
-            m = re.match(r"\s*rule (\w+):", block)
-            if not m:
-                continue
-            for key in ("threads:", "mem_mb=", "runtime="):
-                if key not in block:
-                    missing.append(f"{smk.name}:{m.group(1)} lacks {key}")
+    for smk, rule, block in _rule_blocks():
+        for key in ("threads:", "log:"):
+            if key not in block:
+                missing.append(f"{smk.name}:{rule} lacks {key}")
+        for key in ("mem_mb", "runtime"):
+            if f"{key}=" not in block and key not in default:
+                missing.append(f"{smk.name}:{rule} lacks {key} and profiles/default has none")
     assert not missing, missing
+
+
+@pytest.mark.parametrize("name", ["slurm", "paper-slurm"])
+def test_slurm_defaults_give_no_rule_less_than_the_local_default(name):
+    # --workflow-profile replaces profiles/default, so a rule without a
+    # resources: block gets these values on the cluster.
+    local = _profile("default")["default-resources"]
+    cluster = _profile(name)["default-resources"]
+    for key, value in local.items():
+        assert cluster.get(key, 0) >= value, f"profiles/{name}: {key} below {value}"
+
+
+RESOURCES = re.compile(r"^    resources: (.+)$", re.MULTILINE)
+
+
+@pytest.mark.parametrize("profile", ["default", "slurm", "paper-slurm"])
+def test_every_job_gets_mem_and_runtime(profile):
+    # What Snakemake resolves per job (the rule's block, set-resources or the
+    # profile's default-resources), over every job of the CI subset.
+    proc = subprocess.run(
+        [sys.executable, "-m", "snakemake", "-n", "--forceall", "--nolock"]
+        + ["--workflow-profile", f"profiles/{profile}", "--configfile", "config/ci.yaml"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    jobs = re.split(r"\n(?=(?:local)?rule \w+:\n)", proc.stdout)[1:]
+    assert len(jobs) > 40, proc.stdout[-2000:]
+    lacking = set()
+    for job in jobs:
+        m = RESOURCES.search(job)
+        keys = {kv.split("=")[0] for kv in m.group(1).split(", ")} if m else set()
+        if not {"mem_mb", "runtime"} <= keys:
+            lacking.add(job.split(":")[0].split()[-1])
+    assert not lacking, f"no mem_mb/runtime: {sorted(lacking)}"
 
 
 def test_groups_one_per_stage_without_local_rules(tmp_path):

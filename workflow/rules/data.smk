@@ -43,9 +43,6 @@ rule data_splits:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=json.dumps(config["data"], sort_keys=True),
     shell:
@@ -79,9 +76,6 @@ rule data_dhash:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=json.dumps(config["data"], sort_keys=True),
         pretrain=lambda wc, input: (

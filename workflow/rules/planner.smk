@@ -247,9 +247,6 @@ rule planner_score:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         splits_dir=lambda wc: PT.SPLITS_DIR,
         out_root=lambda wc: P_DIR,

@@ -30,9 +30,6 @@ rule report_compare:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=R_CFG,
         args=RT.compare_args(config),
@@ -60,9 +57,6 @@ if RT.enabled(config, "sim"):
         conda:
             "../envs/coralplan.yaml"
         threads: 1
-        resources:
-            mem_mb=1000,
-            runtime=5,
         params:
             cfg=R_CFG,
             episodes=lambda wc, input: os.path.dirname(input.episodes[0]),
@@ -86,9 +80,6 @@ if RT.enabled(config, "sim"):
         conda:
             "../envs/coralplan.yaml"
         threads: 1
-        resources:
-            mem_mb=1000,
-            runtime=5,
         params:
             cfg=R_CFG,
             episodes=lambda wc, input: os.path.dirname(input.episodes[0]),
@@ -112,9 +103,6 @@ if RT.enabled(config, "sim"):
         conda:
             "../envs/coralplan.yaml"
         threads: 1
-        resources:
-            mem_mb=1000,
-            runtime=5,
         params:
             cfg=R_CFG,
             scores=" ".join(
@@ -140,9 +128,6 @@ if RT.enabled(config, "sim"):
         conda:
             "../envs/coralplan.yaml"
         threads: 1
-        resources:
-            mem_mb=1000,
-            runtime=5,
         params:
             cfg=R_CFG,
         shell:
@@ -165,9 +150,6 @@ rule report_fig_kc_panel:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=R_CFG,
     shell:
@@ -190,9 +172,6 @@ rule report_fig_confusion:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=R_CFG,
     shell:

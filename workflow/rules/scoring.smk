@@ -40,9 +40,6 @@ rule scoring_sim:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=lambda w: scoring_job_json(config, w.setting),
     shell:
@@ -60,9 +57,6 @@ rule scoring_sim_unlabelled:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=SC_CFG,
     shell:
@@ -166,9 +160,6 @@ rule scoring_sim_table_sensitivity:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=SC_SENS_CFG,
         stem=lambda w, output: os.path.splitext(output.tex)[0],

@@ -179,9 +179,6 @@ rule sim_episode:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=S_EPISODE_CFG,
     shell:
