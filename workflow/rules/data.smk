@@ -9,6 +9,8 @@ rule data_records:
         images=directory("results/data/images"),
     log:
         "results/logs/data/records.log",
+    benchmark:
+        "results/benchmarks/data/records.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
@@ -41,9 +43,6 @@ rule data_splits:
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=json.dumps(config["data"], sort_keys=True),
     shell:
@@ -72,12 +71,11 @@ rule data_dhash:
         tex="results/data/dhash_report.tex",
     log:
         "results/logs/data/dhash.log",
+    benchmark:
+        "results/benchmarks/data/dhash.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
     params:
         cfg=json.dumps(config["data"], sort_keys=True),
         pretrain=lambda wc, input: (
