@@ -12,7 +12,8 @@ passes the validated config) so a job never re-reads config files.
   episodes   execute a batch of episodes in one process, one frozen log each
   score      score all frozen logs of a planner under one named setting
   unlabelled list the unlabelled recordings (excluded from every analysis)
-  tables     Table II (one planner) or Table III + grids (default planner)
+  table-exec Table II of one planner's cohort (+ its four-way counts)
+  table-sens Table III, its group counts and the sensitivity grids (default planner)
   table-margins  execution margins of every planner's cohort
 """
 
