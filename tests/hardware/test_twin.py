@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from coralplan.hardware import logformat as lf
-from coralplan.hardware import paired, twin
+from coralplan.hardware import logformat, paired, twin
 from coralplan.hardware.merge import MergeSettings, merge_log
 from coralplan.paths import REPO_ROOT
 from coralplan.sim.navigation import dropouts
@@ -45,9 +44,9 @@ def _plans(config, tmp_path):
 def test_twin_log_is_readable_and_merges(config, tmp_path):
     folder = tmp_path / "hw-P001"
     plans = _plans(config, tmp_path)
-    assert sorted(lf_ids(tmp_path / "frames")) == ["hw-P001", "simhw-P001"]
+    assert sorted(episode_ids(tmp_path / "frames")) == ["hw-P001", "simhw-P001"]
     twin.emulate_pair(config, "P001", folder, plans)
-    log = lf.read_log(folder)
+    log = logformat.read_log(folder)
     assert log.episode["platform"] == "hardware_emulated"
     assert log.manifest["requested_primitive"] == "patch" and log.labelled
     assert log.mocap_rate_hz == pytest.approx(100.0)
@@ -71,16 +70,32 @@ def test_twin_log_is_readable_and_merges(config, tmp_path):
     assert np.isfinite(table.loc[ok, ["nav_x", "nav_y", "nav_z", "nav_yaw_deg"]]).all().all()
 
 
-def lf_ids(frames_dir):
+def episode_ids(frames_dir):
     return sorted(p.stem for p in frames_dir.glob("*.png"))
 
 
 def test_perturbations_are_seeded_and_independent(config):
-    tw = config["hardware"]["twin"]
-    a, b = twin.draw_perturbation(tw, 1), twin.draw_perturbation(tw, 2)
-    assert a == twin.draw_perturbation(tw, 1)
+    twin_config = config["hardware"]["twin"]
+    a, b = twin.draw_perturbation(twin_config, 1), twin.draw_perturbation(twin_config, 2)
+    assert a == twin.draw_perturbation(twin_config, 1)
     assert a["mass_factor"] != b["mass_factor"]
-    assert tw["latency_s"][0] <= a["latency_s"] <= tw["latency_s"][1]
+    assert twin_config["latency_s"][0] <= a["latency_s"] <= twin_config["latency_s"][1]
+
+
+def test_thrusters_act_whole_control_ticks_late_with_their_gain_errors(config):
+    sim = config["sim"]
+    control_dt = 4 * sim["timestep_s"]  # 50 Hz control on 200 Hz physics
+    assert 1.0 / (sim["control_hz"] * sim["timestep_s"]) == pytest.approx(4)
+    gains = [1.0 + 0.01 * i for i in range(8)]
+    perturbation = {"latency_s": 2.2 * control_dt, "thruster_gain": gains}
+    actuate = twin.delayed_thrusters(sim, perturbation)
+    commands = [np.full(8, float(i + 1)) for i in range(4)]
+    applied = [actuate(command) for command in commands]
+    np.testing.assert_array_equal(applied[0][0], np.zeros(8))
+    np.testing.assert_array_equal(applied[1][0], np.zeros(8))
+    np.testing.assert_array_equal(applied[2][0], commands[0])
+    np.testing.assert_array_equal(applied[3][0], commands[1])
+    np.testing.assert_array_equal(applied[3][1], gains)
 
 
 def test_counterpart_of_a_real_recording_starts_from_its_measured_layout(config, tmp_path):
@@ -90,13 +105,13 @@ def test_counterpart_of_a_real_recording_starts_from_its_measured_layout(config,
     from .conftest import make_log
 
     folder = make_log(tmp_path / "logs", "hw-P001")
-    log = lf.read_log(folder)
+    log = logformat.read_log(folder)
     rel = start_camera_in_target_frame(log, MergeSettings())
     np.testing.assert_allclose(rel, [-1.0, 0.0, 0.0], atol=1e-9)  # 1 m in front of the target
     real = {**config, "hardware": {**config["hardware"], "logs_dir": str(tmp_path / "logs")}}
     out = tmp_path / "simhw-P001.parquet"
     plans = _plans(real, tmp_path)  # real logs: only the simulated side is planned
-    assert lf_ids(tmp_path / "frames") == ["simhw-P001"]
+    assert episode_ids(tmp_path / "frames") == ["simhw-P001"]
     twin.simulate_counterpart(real, "P001", out, plans)
     meta = read_parquet_metadata(out)["episode"]
     assert meta["platform"] == "sim" and meta["layout_id"] == "L-T1-r1"
