@@ -26,7 +26,7 @@ sleep "$kill_after"
 kill -KILL -- -"$leader" 2>/dev/null || true
 wait "$leader" 2>/dev/null || true
 echo "killed after ${kill_after} s: $(grep -c 'Finished jobid' kill.log) jobs had finished"
-echo "stray partial files: $(find results -name '.*' -newer Snakefile | wc -l)"
+echo "partial files the killed jobs left: $(find results -name '.*.partial-*' | wc -l)"
 
 set +e
 "${snakemake[@]}" >resume-locked.log 2>&1
@@ -37,6 +37,10 @@ start=$(date +%s)
 "${snakemake[@]}" >resume.log 2>&1
 echo "resumed: $(grep -c 'Finished jobid' resume.log) jobs in $(($(date +%s) - start)) s"
 
-differ=$(diff -rq "$reference/results" results -x logs -x benchmarks | wc -l)
-echo "results differing from the uninterrupted run: $differ"
-diff -rq "$reference/results" results -x logs -x benchmarks | head -20 || true
+# `-x logs` would also skip results/hardware/logs (the twin's recordings): drop
+# only the top-level logs and timings, and compare every other file.
+set +e
+diff -rq "$reference/results" results -x benchmarks | grep -v "results/logs" >differences.txt
+set -e
+echo "results differing from the uninterrupted run: $(wc -l <differences.txt)"
+head -20 differences.txt

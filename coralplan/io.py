@@ -1,7 +1,8 @@
 """Atomic, deterministic file writing shared by every stage.
 
 A job that fails leaves no partial output: everything is written to a temporary
-file in the destination folder and renamed into place only when complete.
+file in the destination folder and renamed into place only when complete (and
+the next writer of the same file removes what a hard-killed one left).
 Parquet files are written without wall-clock metadata so that the same table
 gives the same bytes.
 """
@@ -9,6 +10,7 @@ gives the same bytes.
 from __future__ import annotations
 
 import contextlib
+import glob
 import json
 import os
 import shutil
@@ -22,12 +24,30 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 
+def _partial_prefix(dest: Path) -> str:
+    return f".{dest.name}.partial-"
+
+
+def remove_partials(dest: Path) -> None:
+    """Remove what a killed writer of `dest` left (SIGKILL skips the cleanup below), so
+    a rerun after a hard kill leaves the same files as an uninterrupted run. Snakemake
+    never runs two jobs writing one output, so no live writer's file is removed."""
+    for partial in dest.parent.glob(glob.escape(_partial_prefix(dest)) + "*"):
+        if partial.is_dir() and not partial.is_symlink():
+            shutil.rmtree(partial)
+        else:
+            partial.unlink()
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
     """Yield a temporary path next to `path`; rename it onto `path` on success."""
     dest = Path(path)
     dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=suffix or ".tmp", dir=dest.parent)
+    remove_partials(dest)
+    fd, tmp = tempfile.mkstemp(
+        prefix=_partial_prefix(dest), suffix=suffix or ".tmp", dir=dest.parent
+    )
     os.close(fd)
     tmp_path = Path(tmp)
     try:
@@ -49,7 +69,8 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
     mkdtemp leave 0600/0700)."""
     dest = Path(path)
     dest.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
+    remove_partials(dest)
+    tmp = Path(tempfile.mkdtemp(prefix=_partial_prefix(dest), dir=dest.parent))
     try:
         yield tmp
         for item in [tmp, *tmp.rglob("*")]:

@@ -45,3 +45,23 @@ def test_atomic_dir_leaves_the_old_folder_and_no_temporary_on_failure(tmp_path):
         raise RuntimeError("killed halfway")
     assert [p.name for p in dest.iterdir()] == ["kept.csv"]
     assert [p.name for p in tmp_path.iterdir()] == ["logs"]
+
+
+def test_a_rerun_removes_what_a_killed_writer_left(tmp_path):
+    # What SIGKILL leaves mid-write: a partial file and a partial folder of this output.
+    (tmp_path / ".table.csv.partial-abc.tmp").write_text("half")
+    (tmp_path / ".images.partial-xyz").mkdir()
+    (tmp_path / ".images.partial-xyz" / "0001.png").write_bytes(b"half")
+    # Other outputs' partials and plain hidden files are not this writer's.
+    (tmp_path / ".table.csv.bak.partial-q.tmp").write_text("another output's")
+    (tmp_path / ".snakemake_timestamp").write_text("")
+    with atomic_path(tmp_path / "table.csv") as tmp:
+        tmp.write_text("a,b\n")
+    with atomic_dir(tmp_path / "images") as tmp:
+        (tmp / "0001.png").write_bytes(b"png")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        ".snakemake_timestamp",
+        ".table.csv.bak.partial-q.tmp",
+        "images",
+        "table.csv",
+    ]
