@@ -51,7 +51,7 @@ def moved(sim: dict, target: str, wall: str, d: float) -> list[float]:
 
 
 def print_layout(sim: dict) -> None:
-    from coralplan.sim import corals
+    from coralplan.world import corals
 
     targets = sim["layout"]["targets"]
     print(f"layout {sim['layout']['id']}: {sim['layout'].get('rationale', '')}")

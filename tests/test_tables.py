@@ -1,6 +1,6 @@
 import pandas as pd
 
-from coralplan.report.tables import Table, fmt_count, fmt_mean_sd, fmt_pct, render_tex, write_table
+from coralplan.tables import Table, fmt_count, fmt_mean_sd, fmt_pct, render_tex, write_table
 
 
 def _table():

@@ -11,9 +11,9 @@ from pathlib import Path
 from coralplan import vocab
 from coralplan.data import dhash, records, splits
 from coralplan.io import read_parquet, write_parquet, write_text
-from coralplan.report.provenance import provenance
-from coralplan.report.tables import Table, fmt_pct, write_table
+from coralplan.provenance import provenance
 from coralplan.runtime import pin_threads
+from coralplan.tables import Table, fmt_pct, write_table
 
 log = logging.getLogger("coralplan.data")
 DEV_TEST_PAIRS = (("train", "test"), ("val", "test"))

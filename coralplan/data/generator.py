@@ -17,7 +17,7 @@ Records
                      turbid water, a colour cast, blur, sensor noise, vignetting,
                      marine snow, fish and denser rubble; indeterminate images
                      are degraded further (the colony is hard to make out).
-    physical_target  each pool target T1..T4 (`coralplan.sim.corals.POOL_TARGETS`)
+    physical_target  each pool target T1..T4 (`coralplan.world.corals.POOL_TARGETS`)
                      photographed `physical_views_per_target` times in the tiled
                      pool (clear water, lamps), primitives by `primitive_mix`;
                      health is the target's own (phys-t1-001, ...).
@@ -35,7 +35,7 @@ Scenes: how the image relates to the primitive
     In the pool the same kinds apply to the photographed target (reef_transect
     there is a side view along the row of the four targets).
     Backgrounds: sand or reef rubble (seabed), tiles (pool). Health drives the
-    colony colours (`coralplan.sim.corals.health_rgba`); water colour,
+    colony colours (`coralplan.world.corals.health_rgba`); water colour,
     turbidity, light and camera effects vary per record. The `scene` column
     holds "<kind>-<background>".
 
@@ -56,8 +56,8 @@ from coralplan import vocab
 from coralplan.data import grammar
 from coralplan.data.render import FOVY_DEG, POOL_LAYOUT, Placement, Scene, World
 from coralplan.io import atomic_path
-from coralplan.sim import optics
-from coralplan.sim.corals import GROWTH_FORMS, POOL_TARGETS, health_rgba
+from coralplan.world import optics
+from coralplan.world.corals import GROWTH_FORMS, POOL_TARGETS, health_rgba
 
 log = logging.getLogger("coralplan.data.generator")
 

@@ -5,7 +5,7 @@ generator compiles a single world once and changes only run-time state between
 renders: mocap poses of colonies, rocks and fish, material colours (health),
 geom visibility (alpha 0 hides a geom: MuJoCo skips it), the sun light, the
 headlight and the free camera. Water, colour cast, blur, noise and marine snow
-are applied afterwards in numpy (`coralplan.sim.optics.apply_water` on the ray
+are applied afterwards in numpy (`coralplan.world.optics.apply_water` on the ray
 range from the depth render).
 
 The world has two regions far apart (beyond the far clipping plane of each
@@ -27,8 +27,8 @@ import cv2  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from coralplan.sim import optics  # noqa: E402
-from coralplan.sim.corals import (  # noqa: E402
+from coralplan.world import optics  # noqa: E402
+from coralplan.world.corals import (  # noqa: E402
     GROWTH_FORMS,
     N_PATCHES,
     POOL_TARGETS,

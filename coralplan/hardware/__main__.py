@@ -45,8 +45,8 @@ def cmd_merge_report(args: argparse.Namespace) -> None:
     from coralplan.hardware.merge import merge_report_table
     from coralplan.hardware.paired import hardware_label
     from coralplan.io import write_text
-    from coralplan.report.provenance import provenance
-    from coralplan.report.tables import render_csv, render_md
+    from coralplan.provenance import provenance
+    from coralplan.tables import render_csv, render_md
 
     cfg = json.loads(args.config_json)
     reports = [json.loads(Path(p).read_text(encoding="utf-8")) for p in args.reports]

@@ -313,7 +313,7 @@ REASONS = ("corrupt", "duplicate_timestamp", "unsynchronised_vehicle", "unsynchr
 
 def merge_report_table(reports: list[dict], unlabelled: list[str], hw_label: str):
     """The merge report: per recording, what was excluded and why."""
-    from coralplan.report.tables import Table
+    from coralplan.tables import Table
 
     table = Table(
         name="merge_report",

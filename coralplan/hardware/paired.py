@@ -19,10 +19,10 @@ import pandas as pd
 from scipy import stats
 from sklearn.metrics import cohen_kappa_score
 
+from coralplan import tables as T
 from coralplan.hardware.pairs import link_pairs
 from coralplan.io import read_parquet, read_parquet_metadata, write_parquet, write_text
-from coralplan.report import tables as T
-from coralplan.report.provenance import provenance
+from coralplan.provenance import provenance
 from coralplan.scoring.metrics import (
     Criteria,
     four_way_counts,

@@ -11,6 +11,7 @@ import numpy as np
 
 from coralplan.hardware.logformat import Y_UP_TO_Z_UP, Calibration, TargetGeometry
 from coralplan.scoring.geometry import mat_to_quat, quat_to_mat
+from coralplan.world.camera import project_camera_triangles
 
 OPENCV_TO_MUJOCO_CAM = np.diag([1.0, -1.0, -1.0])
 
@@ -85,13 +86,11 @@ def project_mask(
 ) -> np.ndarray:
     """Reference mask (H, W) bool: union of the projected triangles, clipped to the image.
 
-    The simulator's projection (`coralplan.sim.camera.project_camera_triangles`: near
+    The simulator's projection (`coralplan.world.camera.project_camera_triangles`: near
     clipping, one `fillConvexPoly` per triangle, `supersample` as
     `sim.camera.ref_supersample`) with the calibration's intrinsics and distortion;
     points are clamped to the distortion's valid radius `r_max` before distorting.
     """
-    from coralplan.sim.camera import project_camera_triangles
-
     world = tgt_pos + geometry.vertices @ tgt_rot.T
     cam = (world - cam_pos) @ cam_rot_cv  # = R^T (X - c), row-wise
     r_max = valid_normalised_radius(calib) if r_max is None else r_max

@@ -480,6 +480,6 @@ def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path:
 
 
 def _colony(tid: str):
-    from coralplan.sim import corals
+    from coralplan.world import corals
 
     return corals.POOL_TARGETS[tid]

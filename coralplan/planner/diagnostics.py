@@ -164,7 +164,7 @@ def diagnostics_table(
     acc: pd.DataFrame, ceilings: dict[str, dict[str, dict[str, float]]], probes: list[dict]
 ):
     from coralplan.planner.scores import LAYOUT, SPLIT_LABELS
-    from coralplan.report.tables import Table, fmt_num
+    from coralplan.tables import Table, fmt_num
 
     labels = {family: label for family, label, *_ in LAYOUT}
     table = Table(
@@ -231,8 +231,8 @@ def write_diagnostics(
     from coralplan.io import read_parquet
     from coralplan.planner import model as M
     from coralplan.planner.data import read_split, scorable
-    from coralplan.report.provenance import provenance
-    from coralplan.report.tables import write_table
+    from coralplan.provenance import provenance
+    from coralplan.tables import write_table
 
     scores = read_parquet(scores_path)
     splits = config["planner"]["eval_splits"]

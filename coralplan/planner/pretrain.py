@@ -129,7 +129,7 @@ def caption(
 def plan_images(cfg: dict[str, Any]) -> list[dict[str, Any]]:
     """Identity and composition of every pretraining image, before rendering."""
     from coralplan.data.generator import SCENE_KINDS
-    from coralplan.sim.corals import POOL_TARGETS
+    from coralplan.world.corals import POOL_TARGETS
 
     rng = np.random.default_rng([int(cfg["seed"]), 21])
     targets = list(POOL_TARGETS)

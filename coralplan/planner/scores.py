@@ -12,8 +12,8 @@ from coralplan.io import read_parquet, write_parquet
 from coralplan.planner import targets
 from coralplan.planner.data import read_split, scorable
 from coralplan.planner.metrics import plan_metrics, seed_aggregate
-from coralplan.report.provenance import provenance
-from coralplan.report.tables import Table, fmt_mean_sd, write_table
+from coralplan.provenance import provenance
+from coralplan.tables import Table, fmt_mean_sd, write_table
 
 SPLIT_LABELS = {"test": "Synth", "wild": "Wild"}
 # Table I layout as printed in the paper: (family, label, section, shaded, bold,

@@ -11,8 +11,8 @@ from pathlib import Path
 import pandas as pd
 
 from coralplan.io import read_parquet, read_parquet_metadata
+from coralplan.provenance import provenance
 from coralplan.report import compare, figures
-from coralplan.report.provenance import provenance
 from coralplan.runtime import pin_threads
 
 log = logging.getLogger("coralplan.report")

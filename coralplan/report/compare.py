@@ -20,8 +20,8 @@ import pandas as pd
 
 from coralplan.io import read_parquet, write_text
 from coralplan.report.published import format_value, load_published, round_half_up
-from coralplan.report.tables import Row, Table, render_csv, render_md
 from coralplan.scoring.metrics import four_way_counts, verdict_agreement, wilson_interval
+from coralplan.tables import Row, Table, render_csv, render_md
 
 KC_CELLS = ("both", "keeping_only", "coverage_only", "neither")
 PAIR_CELLS = ("both", "sim_only", "hw_only", "neither")

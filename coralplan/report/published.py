@@ -16,7 +16,7 @@ from typing import Any
 import yaml
 
 from coralplan.paths import RESOURCES
-from coralplan.report.tables import round_half_up as tables_round_half_up
+from coralplan.tables import round_half_up as tables_round_half_up
 
 PUBLISHED_PATH = RESOURCES / "paper" / "published.yaml"
 _NUMBER_KEYS = {"id", "where", "value", "unit", "digits", "measure"}
@@ -74,7 +74,7 @@ def load_published(path: str | Path | None = None) -> dict[str, Any]:
 def round_half_up(value: float | Fraction | int | None, digits: int) -> str:
     """`value` printed with `digits` decimals, halves rounded up (39/48 -> '81.3'), '--' if undefined.
 
-    The rounding itself is the table writer's (`coralplan.report.tables.round_half_up`),
+    The rounding itself is the table writer's (`coralplan.tables.round_half_up`),
     so tables and the comparison round alike; exact fractions k/n are accepted.
     """
     if value is None or not math.isfinite(float(value)):

@@ -1,1 +1,1 @@
-"""MuJoCo pool simulation and the coral asset library it shares with the data stage."""
+"""MuJoCo pool simulation: scene, vehicle, mapper, episodes and their frozen logs."""

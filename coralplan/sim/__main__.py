@@ -26,7 +26,7 @@ import sys
 import time
 from pathlib import Path
 
-from coralplan.report.provenance import provenance
+from coralplan.provenance import provenance
 
 log = logging.getLogger("coralplan.sim")
 _ARGS = argparse.Namespace(threads=None)
@@ -229,8 +229,8 @@ def cmd_unlabelled(args) -> None:
 def cmd_table_exec(args) -> None:
     config = _config(args)
     from coralplan.io import read_parquet
-    from coralplan.report.tables import write_table
     from coralplan.sim import rescore
+    from coralplan.tables import write_table
 
     scores = read_parquet(args.scores)
     prov = provenance(config, source=args.scores, planner=args.planner)
@@ -245,8 +245,8 @@ def cmd_table_margins(args) -> None:
     config = _config(args)
     import pandas as pd
 
-    from coralplan.report.tables import write_table
     from coralplan.sim import rescore
+    from coralplan.tables import write_table
 
     by_planner: dict[str, list] = {p: [] for p in args.planners}
     for path in args.logs:
@@ -270,8 +270,8 @@ def cmd_table_margins(args) -> None:
 def cmd_table_sens(args) -> None:
     config = _config(args)
     from coralplan.io import read_parquet
-    from coralplan.report.tables import write_table
     from coralplan.sim import rescore
+    from coralplan.tables import write_table
 
     settings = config["scoring"]["settings"]
     # Rows in the order of --scores (config order; the JSON config is key-sorted).

@@ -52,8 +52,7 @@ import numpy as np
 import pandas as pd
 
 from coralplan.scoring import geometry, masks
-from coralplan.sim import camera as cam_mod
-from coralplan.sim import corals, optics, scene
+from coralplan.sim import scene
 from coralplan.sim.mapper import (
     Mapper,
     Pose,
@@ -71,6 +70,7 @@ from coralplan.sim.vehicle import (
     WaypointController,
     wrap_angle,
 )
+from coralplan.world import camera, corals, optics
 
 LOG_COLUMNS = [
     "frame", "t", "valid", "invalid_reason", "post_transient",
@@ -115,7 +115,7 @@ class PoolSim:
         self.cam_id = self.model.camera(scene.CAMERA).id
         c = sim["camera"]
         self.shape = (int(c["height"]), int(c["width"]))
-        self.k = cam_mod.intrinsics_cv(c["fovy_deg"], c["width"], c["height"])
+        self.k = camera.intrinsics_cv(c["fovy_deg"], c["width"], c["height"])
         mujoco.mj_forward(self.model, self.data)
         self.targets: dict[str, TargetInfo] = {}
         for tid, (colony, _, _) in scene.target_bodies(sim).items():
@@ -195,7 +195,7 @@ class PoolSim:
         r.update_scene(self.data, camera=self.cam_id)
         seg = r.render()
         r.disable_segmentation_rendering()
-        return cam_mod.segmentation_mask(seg, self.targets[target].geom_ids)
+        return segmentation_mask(seg, self.targets[target].geom_ids)
 
     def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array(self.data.cam_xpos[self.cam_id]), np.array(self.data.cam_xmat[self.cam_id])
@@ -203,7 +203,17 @@ class PoolSim:
     def reference_mask(self, target: str) -> np.ndarray:
         pos, xmat = self.camera_pose()
         info, factor = self.targets[target], int(self.sim["camera"]["ref_supersample"])
-        return cam_mod.project_mask(info.triangles_world, pos, xmat, self.k, self.shape, factor)
+        return camera.project_mask(info.triangles_world, pos, xmat, self.k, self.shape, factor)
+
+
+def segmentation_mask(seg: np.ndarray, geom_ids: np.ndarray) -> np.ndarray:
+    """Observed mask from a MuJoCo segmentation render (H, W, 2: object id, type): pixels
+    whose geom belongs to the target colony's body (target-instance segmentation; only
+    visible pixels)."""
+    import mujoco
+
+    is_geom = seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+    return is_geom & np.isin(seg[..., 0], geom_ids)
 
 
 def initial_frame(pool: PoolSim, row: dict[str, Any]) -> np.ndarray:

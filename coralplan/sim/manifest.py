@@ -24,7 +24,7 @@ import yaml
 
 from coralplan import vocab
 from coralplan.paths import REPO_ROOT
-from coralplan.sim import optics
+from coralplan.world import optics
 
 COLUMNS = [
     "episode_id",

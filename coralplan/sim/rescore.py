@@ -25,8 +25,7 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 
-from coralplan import io, vocab
-from coralplan.report import tables
+from coralplan import io, tables, vocab
 from coralplan.scoring import metrics
 
 SCORE_COLUMNS = [

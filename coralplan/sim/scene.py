@@ -4,7 +4,7 @@ World frame: x along the pool's length, y across, z up; the floor is z = 0 and
 the pool's centre is the origin. The scene holds
 
 - the pool: a tiled floor plane and four wall boxes (`pool.*`);
-- the four coral targets of `coralplan.sim.corals.POOL_TARGETS`, placed on the
+- the four coral targets of `coralplan.world.corals.POOL_TARGETS`, placed on the
   floor at the `layout.targets` positions (bodies named by target id, each with
   a `<id>_ref` site at the target reference point and a collision-only convex
   hull geom `<id>_collision`, so the vehicle hull collides with colonies as it
@@ -21,7 +21,7 @@ MuJoCo's fluid model is off (density and viscosity 0): damping, buoyancy and
 the tether are the published model, applied by `coralplan.sim.vehicle` through
 `xfrc_applied` every step. Lighting and turbidity change per
 episode without recompiling: `apply_lighting` sets a level of
-`coralplan.sim.optics.LIGHTING` (ambient, headlight, vehicle lamps); the water
+`coralplan.world.optics.LIGHTING` (ambient, headlight, vehicle lamps); the water
 acts on rendered images (`optics.apply_water`). The pool's overhead light is
 fixed (`pool.overhead_light`).
 """
@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from coralplan.sim import corals, optics
+from coralplan.world import corals, optics
 
 WATER_DENSITY = 1000.0  # kg/m^3, fresh-water pool
 GRAVITY = 9.81

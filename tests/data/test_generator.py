@@ -26,7 +26,7 @@ from coralplan.data.generator import (
     sample_scene,
 )
 from coralplan.data.render import World
-from coralplan.sim.corals import POOL_TARGETS
+from coralplan.world.corals import POOL_TARGETS
 
 SMALL = {
     "generator": {

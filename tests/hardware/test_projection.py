@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 
 from coralplan.hardware import projection as P
 from coralplan.hardware.logformat import TargetGeometry
+from coralplan.world import camera, corals
 
 from .conftest import R_VEHICLE_CAMERA, calibration, square_geometry
 
@@ -79,11 +80,8 @@ def test_valid_radius_of_barrel_distortion():
 @pytest.mark.parametrize("supersample", [1, 4])
 def test_same_reference_mask_as_the_simulator_without_distortion(supersample):
     """The hardware projection reproduces the simulator's, pixel for pixel."""
-    from coralplan.sim import camera as sim_camera
-    from coralplan.sim import corals
-
     colony = corals.POOL_TARGETS["T2"]  # branching: thin structures
-    k = sim_camera.intrinsics_cv(64.0, 160, 120)
+    k = camera.intrinsics_cv(64.0, 160, 120)
     calib = calibration()
     calib.camera_matrix = k
     geom = TargetGeometry("T2", colony.reference_point(), colony.vertices, colony.faces)
@@ -92,6 +90,6 @@ def test_same_reference_mask_as_the_simulator_without_distortion(supersample):
     r_cv = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
     ours = P.project_mask(geom, np.zeros(3), np.eye(3), cam_pos, r_cv, calib, None, supersample)
     xmat = r_cv @ P.OPENCV_TO_MUJOCO_CAM
-    sims = sim_camera.project_mask(colony.triangles(), cam_pos, xmat, k, (120, 160), supersample)
+    sims = camera.project_mask(colony.triangles(), cam_pos, xmat, k, (120, 160), supersample)
     assert ours.sum() > 100
     np.testing.assert_array_equal(ours, sims)

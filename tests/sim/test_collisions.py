@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from coralplan.sim import corals, scene
+from coralplan.sim import scene
 from coralplan.sim.episode import PoolSim
+from coralplan.world import corals
 
 from .simcfg import config
 

@@ -7,7 +7,6 @@ import pytest
 
 from coralplan import io
 from coralplan.scoring import masks, metrics
-from coralplan.sim import camera as cam_mod
 from coralplan.sim import manifest
 from coralplan.sim.__main__ import run_planner
 from coralplan.sim.episode import (
@@ -18,6 +17,7 @@ from coralplan.sim.episode import (
     log_table,
     run_episode,
 )
+from coralplan.world import camera
 
 from .simcfg import config
 
@@ -83,7 +83,7 @@ def test_reference_projection_agrees_with_segmentation(sim_setup):
         obs = pool2.observed_mask("T2")
         pos, xmat = pool2.camera_pose()
         tri = pool2.targets["T2"].triangles_world
-        plain_fill = cam_mod.project_mask(tri, pos, xmat, pool2.k, pool2.shape, 1)
+        plain_fill = camera.project_mask(tri, pos, xmat, pool2.k, pool2.shape, 1)
         assert masks.iou(obs, pool2.reference_mask("T2")) > masks.iou(obs, plain_fill) + 0.05
     finally:
         pool2.close()

@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from coralplan.sim import corals, optics, scene
+from coralplan.sim import scene
 from coralplan.sim.episode import PoolSim, initial_frame
 from coralplan.sim.manifest import build_manifest
+from coralplan.world import corals, optics
 
 from .simcfg import config
 

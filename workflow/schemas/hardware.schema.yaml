@@ -22,11 +22,11 @@ properties:
   turbidity:
     type: string
     default: clear
-    description: water of the pool trials (a name of coralplan.sim.optics.TURBIDITY), both platforms
+    description: water of the pool trials (a name of coralplan.world.optics.TURBIDITY), both platforms
   lighting:
     type: string
     default: ambient
-    description: the pool's controlled lighting (a name of coralplan.sim.optics.LIGHTING), both platforms
+    description: the pool's controlled lighting (a name of coralplan.world.optics.LIGHTING), both platforms
   pairs:
     type: object
     additionalProperties: false

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from coralplan.sim import corals
-from coralplan.sim.corals import GROWTH_FORMS, HEALTH_STATES, N_PATCHES, POOL_TARGETS, Colony
+from coralplan.world import corals
+from coralplan.world.corals import GROWTH_FORMS, HEALTH_STATES, N_PATCHES, POOL_TARGETS, Colony
 
 
 @pytest.mark.parametrize("form", GROWTH_FORMS)

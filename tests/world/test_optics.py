@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coralplan.sim import optics
-from coralplan.sim.optics import TURBIDITY, WaterParams, apply_water
+from coralplan.world import optics
+from coralplan.world.optics import TURBIDITY, WaterParams, apply_water
 
 
 @pytest.fixture

@@ -1,17 +1,16 @@
-"""Camera geometry and the two target masks of every logged frame.
+"""Camera projection of registered geometry: the reference mask of every logged frame,
+shared by the simulator and the hardware logs.
 
-- Observed mask: MuJoCo's segmentation render, pixels whose geom belongs to the
-  target colony's body (target-instance segmentation; only visible pixels).
-- Reference mask: the registered target geometry (the colony's triangles in its
-  body frame, posed by the target-reference pose) projected with the camera
-  intrinsics and extrinsics through `cv2.projectPoints`, one
-  `cv2.fillConvexPoly` per triangle (a single `fillPoly` over all triangles
-  fills even-odd and leaves holes), clipped to the image by construction.
-  Triangles crossing the near plane are clipped against it first. Projection
-  ignores occlusion, as a reference from registered geometry does.
-  Filling is supersampled (`sim.camera.ref_supersample`) and reduced by
-  majority, because `fillConvexPoly` marks every pixel an edge touches while the
-  renderer samples pixel centres.
+The reference mask is the registered target geometry (the colony's triangles in
+its body frame, posed by the target-reference pose) projected with the camera
+intrinsics and extrinsics through `cv2.projectPoints`, one `cv2.fillConvexPoly`
+per triangle (a single `fillPoly` over all triangles fills even-odd and leaves
+holes), clipped to the image by construction. Triangles crossing the near plane
+are clipped against it first. Projection ignores occlusion, as a reference from
+registered geometry does. Filling is supersampled (`sim.camera.ref_supersample`)
+and reduced by majority, because `fillConvexPoly` marks every pixel an edge
+touches while the renderer samples pixel centres. (The observed mask, MuJoCo's
+segmentation render, is the simulator's: `coralplan.sim.episode`.)
 
 Intrinsics of a MuJoCo camera: fy = (H/2)/tan(fovy/2), fx = fy, principal point
 at the image centre. In OpenCV's convention pixel centres sit at integer
@@ -133,11 +132,3 @@ def _fill(cam, k, shape, dist=None, r_max=None) -> np.ndarray:
         if poly is not None:
             cv2.fillConvexPoly(mask, fixed_point(poly), 1, lineType=cv2.LINE_8, shift=_SHIFT)
     return mask
-
-
-def segmentation_mask(seg: np.ndarray, geom_ids: np.ndarray) -> np.ndarray:
-    """Observed mask from a MuJoCo segmentation render (H, W, 2: object id, type)."""
-    import mujoco
-
-    is_geom = seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
-    return is_geom & np.isin(seg[..., 0], geom_ids)
