@@ -149,8 +149,9 @@ def main() -> None:
 
     pin_threads(1)
     from coralplan import io
+    from coralplan.scoring import rescore
     from coralplan.scoring.metrics import Criteria
-    from coralplan.sim import manifest, rescore
+    from coralplan.sim import manifest
     from coralplan.sim.episode import PoolSim, initial_frame, log_table, run_episode
 
     config = load_config(args.configfile)

@@ -10,10 +10,8 @@ passes the validated config) so a job never re-reads config files.
              (kind reference: the manifest's reference primitives, coralplan.sim.plans)
   episode    execute one episode and write its frozen log
   episodes   execute a batch of episodes in one process, one frozen log each
-  score      score all frozen logs of a planner under one named setting
-  unlabelled list the unlabelled recordings (excluded from every analysis)
-  tables     Table II (one planner) or Table III + grids (default planner)
-  table-margins  execution margins of every planner's cohort
+
+The frozen logs are scored by the scoring stage (`python -m coralplan.scoring`).
 """
 
 from __future__ import annotations
@@ -25,8 +23,6 @@ import os
 import sys
 import time
 from pathlib import Path
-
-from coralplan.provenance import provenance
 
 log = logging.getLogger("coralplan.sim")
 _ARGS = argparse.Namespace(threads=None)
@@ -196,98 +192,6 @@ def cmd_episodes(args) -> None:
     run_episodes(config, args, ids, [str(Path(args.out_dir) / f"{e}.parquet") for e in ids])
 
 
-def cmd_score(args) -> None:
-    config = _config(args)
-    _pin(config)
-    from coralplan.io import write_parquet
-    from coralplan.scoring.metrics import Criteria
-    from coralplan.sim import rescore
-
-    episodes = [rescore.load_episode(p) for p in args.logs]
-    labelled, unlabelled = rescore.split_labelled(episodes)
-    crit = Criteria.from_config(config["scoring"], args.setting)
-    scores = rescore.score_all(labelled, crit)
-    write_parquet(
-        args.out, scores, metadata={"scoring": {"setting": args.setting, "n": len(scores)}}
-    )
-    log.info(
-        "%s: %d episodes scored, %d unlabelled excluded", args.setting, len(scores), len(unlabelled)
-    )
-
-
-def cmd_unlabelled(args) -> None:
-    """List the unlabelled recordings that every analysis excludes."""
-    config = _config(args)
-    from coralplan.sim import rescore
-
-    _, unlabelled = rescore.split_labelled(rescore.load_episode(p) for p in args.logs)
-    prov = provenance(config, note="unlabelled recordings: excluded from all analyses")
-    rescore.write_csv(args.out, rescore.unlabelled_listing(unlabelled), prov)
-    log.info("%d unlabelled recordings listed", len(unlabelled))
-
-
-def cmd_table_exec(args) -> None:
-    config = _config(args)
-    from coralplan.io import read_parquet
-    from coralplan.sim import rescore
-    from coralplan.tables import write_table
-
-    scores = read_parquet(args.scores)
-    prov = provenance(config, source=args.scores, planner=args.planner)
-    name = "exec" if not args.suffix else f"exec_{args.planner}"
-    table = rescore.execution_table(scores, name, args.planner, kind=args.kind)
-    write_table(args.stem, table, prov)
-    rescore.write_csv(args.counts, rescore.counts_frame(scores), prov)
-
-
-def cmd_table_margins(args) -> None:
-    """Execution margins of every cohort (its logs' `planner` metadata names it)."""
-    config = _config(args)
-    import pandas as pd
-
-    from coralplan.sim import rescore
-    from coralplan.tables import write_table
-
-    by_planner: dict[str, list] = {p: [] for p in args.planners}
-    for path in args.logs:
-        ep = rescore.load_episode(path)
-        planner = ep.meta.get("planner")
-        if planner not in by_planner:
-            raise ValueError(
-                f"{path}: planner {planner!r} is not one of --planners {args.planners}"
-            )
-        by_planner[planner].append(ep)
-    frames = []
-    for planner, episodes in by_planner.items():
-        labelled, _ = rescore.split_labelled(episodes)
-        if not labelled:
-            raise ValueError(f"planner {planner!r}: no labelled episode logs given")
-        frames.append(rescore.margins(labelled, config["scoring"], planner))
-    prov = provenance(config, planners=list(args.planners))
-    write_table(args.stem, rescore.margins_table(pd.concat(frames, ignore_index=True)), prov)
-
-
-def cmd_table_sens(args) -> None:
-    config = _config(args)
-    from coralplan.io import read_parquet
-    from coralplan.sim import rescore
-    from coralplan.tables import write_table
-
-    settings = config["scoring"]["settings"]
-    # Rows in the order of --scores (config order; the JSON config is key-sorted).
-    per = {Path(p).stem: read_parquet(p) for p in args.scores}
-    unknown = [name for name in per if name not in settings]
-    if unknown:
-        raise KeyError(f"score files {unknown} name no setting of config scoring.settings")
-    prov = provenance(config, source=list(args.scores))
-    write_table(args.stem, rescore.sensitivity_table(per, settings), prov)
-    rescore.write_csv(args.groups, rescore.group_counts_by_setting(per), prov)
-    episodes, _ = rescore.split_labelled(rescore.load_episode(p) for p in args.logs)
-    grid, sweep = rescore.grids(episodes, config["scoring"], config["sim"]["sensitivity"])
-    rescore.write_csv(args.grid, grid, prov)
-    rescore.write_csv(args.sweep, sweep, prov)
-
-
 def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     ap = argparse.ArgumentParser(prog="python -m coralplan.sim")
@@ -321,13 +225,6 @@ def main(argv: list[str] | None = None) -> int:
     add("episode", cmd_episode, "manifest", "scene", "plans", "episode", "planner", "out")
     add("episodes", cmd_episodes, "manifest", "scene", "plans", "planner", "out-dir",
         many=("episodes",))  # fmt: skip
-    add("score", cmd_score, "setting", "out", many=("logs",))
-    add("unlabelled", cmd_unlabelled, "out", many=("logs",))
-    p = add("table-exec", cmd_table_exec, "scores", "planner", "stem", "counts")
-    p.add_argument("--suffix", action="store_true", help="a non-default planner's table")
-    p.add_argument("--kind", default="", help="the planner's kind (reference: executor only)")
-    add("table-margins", cmd_table_margins, "stem", many=("planners", "logs"))
-    add("table-sens", cmd_table_sens, "stem", "groups", "grid", "sweep", many=("scores", "logs"))
     args = ap.parse_args(argv)
     global _ARGS
     _ARGS = args

@@ -8,7 +8,7 @@ import pytest
 from coralplan import io
 from coralplan.hardware import targets as hwt
 from coralplan.planner.api import load_planner
-from coralplan.sim import manifest, plans, rescore
+from coralplan.sim import manifest, plans
 from coralplan.sim import targets as st
 from coralplan.sim.__main__ import main
 
@@ -71,14 +71,3 @@ def test_plans_command_writes_reference_plans_without_a_model(tmp_path):
           "--out", str(out)])  # fmt: skip
     got = io.read_parquet(out)
     assert got["executable"].sum() == 3 and io.read_parquet_metadata(out)["planner"] == spec
-
-
-def test_reference_table_says_executor_only():
-    scores = pd.DataFrame(
-        {"reference_primitive": ["orbit", "patch"], "S": [1, 1], "O": [0, 1], "J": [0, 1],
-         "K": [0.9, 1.0]}
-    )  # fmt: skip
-    ref = rescore.execution_table(scores, "exec_reference", "reference", kind="reference")
-    assert ref.caption.startswith("Executor only (reference primitive)")
-    plain = rescore.execution_table(scores, "exec", "coralplan_seed42", kind="adapter")
-    assert "Executor only (reference primitive)" not in plain.caption

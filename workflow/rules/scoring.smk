@@ -46,7 +46,7 @@ rule scoring_sim:
     params:
         cfg=lambda w: scoring_job_json(config, w.setting),
     shell:
-        "python -m coralplan.sim score --threads {threads} --config-json {params.cfg:q} --setting {wildcards.setting}"
+        "python -m coralplan.scoring score --threads {threads} --config-json {params.cfg:q} --setting {wildcards.setting}"
         " --out {output.scores} --logs {input.logs} > {log} 2>&1"
 
 
@@ -66,7 +66,7 @@ rule scoring_sim_unlabelled:
     params:
         cfg=SC_CFG,
     shell:
-        "python -m coralplan.sim unlabelled --threads {threads} --config-json {params.cfg:q}"
+        "python -m coralplan.scoring unlabelled --threads {threads} --config-json {params.cfg:q}"
         " --out {output} --logs {input.logs} > {log} 2>&1"
 
 
@@ -96,7 +96,7 @@ rule scoring_sim_table_exec:
         kind=ST.planner_spec(config, SC_DEFAULT)["kind"],
         stem=lambda w, output: os.path.splitext(output.tex)[0],
     shell:
-        "python -m coralplan.sim table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores}"
+        "python -m coralplan.scoring table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores}"
         " --planner {params.planner} --kind {params.kind} --stem {params.stem} --counts {output.counts}"
         " > {log} 2>&1"
 
@@ -123,7 +123,7 @@ rule scoring_sim_table_exec_planner:
         kind=lambda w: ST.planner_spec(config, w.planner)["kind"],
         stem=lambda w, output: os.path.splitext(output.tables[0])[0],
     shell:
-        "python -m coralplan.sim table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores}"
+        "python -m coralplan.scoring table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores}"
         " --planner {wildcards.planner} --kind {params.kind} --stem {params.stem} --counts {output.counts}"
         " --suffix > {log} 2>&1"
 
@@ -147,7 +147,7 @@ rule scoring_sim_table_margins:
         planners=" ".join(ST.planner_names(config)),
         stem=lambda w, output: os.path.splitext(output.tables[0])[0],
     shell:
-        "python -m coralplan.sim table-margins --threads {threads} --config-json {params.cfg:q} --stem {params.stem}"
+        "python -m coralplan.scoring table-margins --threads {threads} --config-json {params.cfg:q} --stem {params.stem}"
         " --planners {params.planners} --logs {input.logs} > {log} 2>&1"
 
 
@@ -173,6 +173,6 @@ rule scoring_sim_table_sensitivity:
         cfg=SC_SENS_CFG,
         stem=lambda w, output: os.path.splitext(output.tex)[0],
     shell:
-        "python -m coralplan.sim table-sens --threads {threads} --config-json {params.cfg:q} --stem {params.stem}"
+        "python -m coralplan.scoring table-sens --threads {threads} --config-json {params.cfg:q} --stem {params.stem}"
         " --groups {output.groups} --grid {output.grid} --sweep {output.sweep}"
         " --scores {input.scores} --logs {input.logs} > {log} 2>&1"

@@ -6,11 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from coralplan.sim import rescore
-from coralplan.sim.__main__ import main
-
-from .simcfg import config
-from .synthlogs import synthetic_log
+from coralplan.scoring import rescore
+from coralplan.scoring.__main__ import main
+from tests.sim.simcfg import config
+from tests.sim.synthlogs import synthetic_log
 
 
 @pytest.fixture()

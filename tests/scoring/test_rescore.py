@@ -3,11 +3,10 @@
 import pandas as pd
 
 from coralplan import io
-from coralplan.scoring import metrics
-from coralplan.sim import manifest, rescore
+from coralplan.scoring import metrics, rescore
+from coralplan.sim import manifest
 from coralplan.sim.episode import PoolSim, log_table, run_episode
-
-from .simcfg import config
+from tests.sim.simcfg import config
 
 
 def _logs(tmp_path):
@@ -59,3 +58,14 @@ def test_cached_scores_equal_score_episode_and_tables(tmp_path):
     assert orb.is_monotonic_decreasing
     # Logs are read, never rewritten.
     assert all(isinstance(io.read_parquet(p), pd.DataFrame) for p in paths)
+
+
+def test_reference_table_says_executor_only():
+    scores = pd.DataFrame(
+        {"reference_primitive": ["orbit", "patch"], "S": [1, 1], "O": [0, 1], "J": [0, 1],
+         "K": [0.9, 1.0]}
+    )  # fmt: skip
+    ref = rescore.execution_table(scores, "exec_reference", "reference", kind="reference")
+    assert ref.caption.startswith("Executor only (reference primitive)")
+    plain = rescore.execution_table(scores, "exec", "coralplan_seed42", kind="adapter")
+    assert "Executor only (reference primitive)" not in plain.caption
