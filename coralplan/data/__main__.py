@@ -10,6 +10,7 @@ from pathlib import Path
 
 from coralplan import vocab
 from coralplan.data import dhash, records, splits
+from coralplan.data.generator import generate
 from coralplan.io import read_parquet, write_parquet, write_text
 from coralplan.provenance import provenance
 from coralplan.runtime import pin_threads
@@ -28,8 +29,6 @@ def cmd_records(args: argparse.Namespace) -> None:
         )
         source = f"release:{cfg['release']['root']}"
     else:
-        from coralplan.data.generator import generate
-
         table = records.normalise_columns(generate(cfg, out_dir))
         records.validate_records(table, out_dir)
         source = "procedural"

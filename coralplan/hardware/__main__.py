@@ -8,21 +8,22 @@ import logging
 import sys
 from pathlib import Path
 
+from coralplan.hardware import targets, twin
+from coralplan.hardware.bag import BagSettings, inspect_recording
+from coralplan.hardware.logformat import HardwareLogError
+from coralplan.hardware.merge import MergeError, merge_folder, merge_report_table
+from coralplan.hardware.paired import hardware_label, run_paired
+from coralplan.hardware.pairs import PairingError
+from coralplan.io import write_text
+from coralplan.provenance import provenance
 from coralplan.runtime import pin_threads
+from coralplan.tables import render_csv, render_md
+from coralplan.workflow import load_config
 
 log = logging.getLogger("coralplan.hardware")
 
 
-def _merge_settings(cfg: dict):
-    from coralplan.hardware.twin import merge_settings
-
-    return merge_settings(cfg)
-
-
 def cmd_manifest(args: argparse.Namespace) -> None:
-    from coralplan.hardware import targets
-    from coralplan.io import write_text
-
     cfg = json.loads(args.config_json)
     manifest = targets.pair_manifest(cfg)
     write_text(args.out, manifest.to_csv(index=False, lineterminator="\n"))
@@ -30,10 +31,8 @@ def cmd_manifest(args: argparse.Namespace) -> None:
 
 
 def cmd_merge(args: argparse.Namespace) -> None:
-    from coralplan.hardware.merge import merge_folder
-
     cfg = json.loads(args.config_json)
-    report = merge_folder(args.folder, args.out, args.report, _merge_settings(cfg))
+    report = merge_folder(args.folder, args.out, args.report, twin.merge_settings(cfg))
     log.info(
         "%s: %d frames, %d valid, excluded %s, missing masks %d",
         report["episode_id"], report["n_frames"], report["n_valid"],
@@ -42,12 +41,6 @@ def cmd_merge(args: argparse.Namespace) -> None:
 
 
 def cmd_merge_report(args: argparse.Namespace) -> None:
-    from coralplan.hardware.merge import merge_report_table
-    from coralplan.hardware.paired import hardware_label
-    from coralplan.io import write_text
-    from coralplan.provenance import provenance
-    from coralplan.tables import render_csv, render_md
-
     cfg = json.loads(args.config_json)
     reports = [json.loads(Path(p).read_text(encoding="utf-8")) for p in args.reports]
     label = hardware_label([r["platform"] for r in reports])
@@ -59,8 +52,6 @@ def cmd_merge_report(args: argparse.Namespace) -> None:
 
 
 def cmd_paired(args: argparse.Namespace) -> None:
-    from coralplan.hardware.paired import run_paired
-
     cfg = json.loads(args.config_json)
     scores = run_paired(
         cfg, args.manifest, args.hw, args.sim, args.out_scores,
@@ -70,16 +61,12 @@ def cmd_paired(args: argparse.Namespace) -> None:
 
 
 def cmd_frames(args: argparse.Namespace) -> None:
-    from coralplan.hardware import twin
-
     cfg = json.loads(args.config_json)
     table = twin.write_frames(cfg, Path(args.out_dir))
     log.info("%d initial frames in %s", len(table), args.out_dir)
 
 
 def cmd_plans(args: argparse.Namespace) -> None:
-    from coralplan.hardware import targets, twin
-
     cfg = json.loads(args.config_json)
     dirs = targets.planner_dirs(cfg)
     plans = twin.plan_all(
@@ -89,22 +76,15 @@ def cmd_plans(args: argparse.Namespace) -> None:
 
 
 def cmd_emulate(args: argparse.Namespace) -> None:
-    from coralplan.hardware import twin
-
     twin.emulate_pair(json.loads(args.config_json), args.pair_id, Path(args.out), Path(args.plans))
 
 
 def cmd_simulate(args: argparse.Namespace) -> None:
-    from coralplan.hardware import twin
-
     cfg = json.loads(args.config_json)
     twin.simulate_counterpart(cfg, args.pair_id, Path(args.out), Path(args.plans))
 
 
 def cmd_inspect(args: argparse.Namespace) -> None:
-    from coralplan.hardware.bag import BagSettings, inspect_recording
-    from coralplan.workflow import load_config
-
     settings = BagSettings.from_config(load_config(*args.configfile)["hardware"])
     text, complete = inspect_recording(args.path, settings)
     sys.stdout.write(text)
@@ -174,10 +154,6 @@ def main(argv: list[str] | None = None) -> None:
         level=logging.INFO, format="%(asctime)s %(name)s %(message)s", stream=sys.stderr
     )
     pin_threads(args.threads)
-    from coralplan.hardware.logformat import HardwareLogError
-    from coralplan.hardware.merge import MergeError
-    from coralplan.hardware.pairs import PairingError
-
     try:
         args.func(args)
     except (HardwareLogError, MergeError, PairingError) as exc:

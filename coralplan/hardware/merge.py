@@ -33,6 +33,7 @@ from coralplan.io import write_json, write_parquet
 from coralplan.planner.parser import parse_plan
 from coralplan.scoring import geometry
 from coralplan.scoring.masks import rle_encode
+from coralplan.tables import Table
 
 EPISODE_SCHEMA = pa.schema(
     [
@@ -313,8 +314,6 @@ REASONS = ("corrupt", "duplicate_timestamp", "unsynchronised_vehicle", "unsynchr
 
 def merge_report_table(reports: list[dict], unlabelled: list[str], hw_label: str):
     """The merge report: per recording, what was excluded and why."""
-    from coralplan.tables import Table
-
     table = Table(
         name="merge_report",
         caption=(

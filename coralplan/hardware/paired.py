@@ -16,8 +16,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import stats
-from sklearn.metrics import cohen_kappa_score
 
 from coralplan import tables as T
 from coralplan.hardware.pairs import link_pairs
@@ -93,6 +91,9 @@ def _kappa(a: Sequence[int], b: Sequence[int]) -> float:
     """Cohen's kappa; NaN when undefined (both platforms give a single identical verdict)."""
     if len(set(a)) == 1 and list(a) == list(b):
         return math.nan
+    # sklearn and scipy are slow to import, and the twin and merge jobs import this module.
+    from sklearn.metrics import cohen_kappa_score
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         return float(cohen_kappa_score(list(a), list(b), labels=[0, 1]))
@@ -202,6 +203,8 @@ def paired_table(scores: pd.DataFrame, hw_label: str) -> T.Table:
 
 
 def agreement_table(scores: pd.DataFrame, hw_label: str) -> T.Table:
+    from scipy import stats  # slow to import, like sklearn in _kappa
+
     n = len(scores)
     table = T.Table(
         name="paired_agreement",

@@ -8,12 +8,28 @@ import logging
 import sys
 from pathlib import Path
 
+from coralplan.io import atomic_dir, read_parquet, write_json, write_parquet
+from coralplan.planner import api
+from coralplan.planner.controls import majority_plan
+from coralplan.planner.data import (
+    counterfactual_pairs,
+    read_split,
+    scorable,
+    shuffled_images,
+    training_records,
+)
+from coralplan.planner.diagnostics import write_diagnostics
+from coralplan.planner.model import build_tiny_base, setting_uses_image
+from coralplan.planner.predict import parsed_table, run_planner
+from coralplan.planner.pretrain import pretrain_model, write_corpus
+from coralplan.planner.scores import score_all, write_counterfactual_table, write_planning_table
+from coralplan.planner.train import train_adapter
+from coralplan.runtime import pin_threads
+
 log = logging.getLogger("coralplan.planner")
 
 
 def _threads(args) -> None:
-    from coralplan.runtime import pin_threads
-
     pin_threads(args.threads)
     import torch
 
@@ -23,8 +39,6 @@ def _threads(args) -> None:
 
 def cmd_pretrain_data(args) -> None:
     _threads(args)
-    from coralplan.planner.pretrain import write_corpus
-
     cfg = json.loads(args.pretrain_json)
     frame = write_corpus(cfg, args.out_dir)
     log.info("pretraining corpus: %s", frame["kind"].value_counts().to_dict())
@@ -33,10 +47,6 @@ def cmd_pretrain_data(args) -> None:
 def cmd_pretrain(args) -> None:
     """The tiny base: tokenizer on the pretraining corpus, random init, pretraining."""
     _threads(args)
-    from coralplan.io import atomic_dir, read_parquet, write_json
-    from coralplan.planner.model import build_tiny_base
-    from coralplan.planner.pretrain import pretrain_model
-
     sizes = json.loads(args.sizes_json)
     cfg = json.loads(args.pretrain_json)
     corpus = read_parquet(args.corpus)
@@ -56,10 +66,6 @@ def cmd_pretrain(args) -> None:
 
 
 def cmd_majority(args) -> None:
-    from coralplan.io import write_json
-    from coralplan.planner.controls import majority_plan
-    from coralplan.planner.data import read_split
-
     plan = majority_plan(read_split(args.train))
     log.info("majority plan of %s: %s", args.train, plan)
     write_json(args.out, plan)
@@ -67,9 +73,6 @@ def cmd_majority(args) -> None:
 
 def cmd_train(args) -> None:
     _threads(args)
-    from coralplan.planner.data import read_split, training_records
-    from coralplan.planner.train import train_adapter
-
     records = training_records(read_split(args.train), read_split(args.physical))
     train_cfg = json.loads(args.train_json)
     lora_cfg = json.loads(args.lora_json)
@@ -96,12 +99,6 @@ def cmd_train(args) -> None:
 def cmd_predict(args) -> None:
     """All predictions of one adapter: its splits, shuffles (full) and probes."""
     _threads(args)
-    from coralplan.io import write_parquet
-    from coralplan.planner import api
-    from coralplan.planner.data import counterfactual_pairs, read_split, scorable, shuffled_images
-    from coralplan.planner.model import setting_uses_image
-    from coralplan.planner.predict import parsed_table, run_planner
-
     infer = json.loads(args.infer_json)
     spec = {"name": f"{args.setting}-seed{args.seed}", "kind": "adapter"}
     spec.update(setting=args.setting, seed=args.seed)
@@ -146,11 +143,6 @@ def _salt(split: str) -> int:
 
 
 def cmd_predict_rules(args) -> None:
-    from coralplan.io import write_parquet
-    from coralplan.planner import api
-    from coralplan.planner.data import read_split, scorable
-    from coralplan.planner.predict import parsed_table
-
     planner = api.load_planner({"name": args.kind, "kind": args.kind}, None, args.adapters_dir)
     for split in args.splits:
         frame = scorable(read_split(Path(args.splits_dir) / f"{split}.parquet"))
@@ -162,21 +154,15 @@ def cmd_predict_rules(args) -> None:
 
 
 def cmd_score(args) -> None:
-    from coralplan.planner.scores import score_all
-
     score_all(json.loads(args.config_json), args.splits_dir, args.out_root, args.out)
 
 
 def cmd_table(args) -> None:
-    from coralplan.planner.scores import write_planning_table
-
     write_planning_table(args.scores, args.stem, json.loads(args.config_json))
 
 
 def cmd_diagnostics(args) -> None:
     _threads(args)
-    from coralplan.planner.diagnostics import write_diagnostics
-
     write_diagnostics(
         scores_path=args.scores,
         splits_dir=args.splits_dir,
@@ -189,8 +175,6 @@ def cmd_diagnostics(args) -> None:
 
 
 def cmd_counterfactual(args) -> None:
-    from coralplan.planner.scores import write_counterfactual_table
-
     write_counterfactual_table(args.inputs, args.stem, json.loads(args.config_json))
 
 

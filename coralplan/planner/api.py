@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from coralplan.planner import controls
+from coralplan.planner import controls, model
 
 DEFAULT_BATCH_SIZE = 32
 DEFAULT_MAX_NEW_TOKENS = 64
@@ -77,14 +77,12 @@ class AdapterPlanner(Planner):
     ):
         from peft import PeftModel
 
-        from coralplan.planner import model as M
-
-        M.setting_uses_image(setting)  # validates the name
+        model.setting_uses_image(setting)  # validates the name
         adapter_path = Path(adapter_path)
         if not (adapter_path / "adapter_model.safetensors").exists():
             raise FileNotFoundError(f"no adapter at {adapter_path} (adapter_model.safetensors)")
-        device, dtype = M.resolve_compute(compute)
-        base, self.processor = M.load_base(base_dir, dtype=dtype, device=device)
+        device, dtype = model.resolve_compute(compute)
+        base, self.processor = model.load_base(base_dir, dtype=dtype, device=device)
         self.model = PeftModel.from_pretrained(base, adapter_path)
         self.model.eval()
         self.setting = setting
@@ -92,11 +90,10 @@ class AdapterPlanner(Planner):
         self.constrained = constrained
         self.batch_size = batch_size
         self.max_new_tokens = max_new_tokens
-        self.trie = M.PlanTrie(self.processor.tokenizer, self.processor.eos_id)
-        self._M = M
+        self.trie = model.PlanTrie(self.processor.tokenizer, self.processor.eos_id)
 
     def predict(self, images, texts):
-        use_image = self._M.setting_uses_image(self.setting)
+        use_image = model.setting_uses_image(self.setting)
         _check_batch(images, texts, need_images=use_image)
         out: list[str] = []
         for start in range(0, len(texts), self.batch_size):
@@ -105,7 +102,7 @@ class AdapterPlanner(Planner):
             batch_images = [_as_rgb(im) for im in ims] if use_image else [None] * len(txt)
             prompts = [self.processor.prompt(self.setting, t, use_image) for t in txt]
             out.extend(
-                self._M.generate(
+                model.generate(
                     self.model,
                     self.processor,
                     batch_images,
@@ -145,9 +142,7 @@ def load_planner(spec: dict[str, Any], base_dir, adapters_dir, **options) -> Pla
         path = majority_path(adapters_dir)
         if not path.exists():
             raise FileNotFoundError(f"planner '{name}': no majority plan at {path}")
-        from coralplan.planner.model import read_json
-
-        return MajorityPlanner(read_json(path), name)
+        return MajorityPlanner(model.read_json(path), name)
     if kind == "adapter":
         for key in ("setting", "seed"):
             if spec.get(key) is None:

@@ -31,6 +31,13 @@ import pandas as pd
 
 from coralplan import vocab
 from coralplan.data import grammar
+from coralplan.io import read_parquet
+from coralplan.planner import model as M
+from coralplan.planner.data import load_images, read_split, scorable
+from coralplan.planner.metrics import seed_aggregate
+from coralplan.planner.scores import LAYOUT, SPLIT_LABELS
+from coralplan.provenance import provenance
+from coralplan.tables import Table, fmt_num, write_table
 
 PROBE_TARGETS = ("health", "primitive")
 
@@ -127,8 +134,6 @@ def probe_accuracy(train_x, train_y, test_x, test_y, seed: int = 0) -> float:
 def linear_probes(
     bases: dict[str, Any], processor, train: pd.DataFrame, test: pd.DataFrame, data_root
 ) -> list[dict[str, Any]]:
-    from coralplan.planner.data import load_images
-
     train_images, test_images = load_images(train, data_root), load_images(test, data_root)
     rows = []
     for name, model in bases.items():
@@ -145,8 +150,6 @@ def linear_probes(
 
 def slot_accuracy(scores: pd.DataFrame) -> pd.DataFrame:
     """Per family and split: mean over seeds of each slot's accuracy (percent)."""
-    from coralplan.planner.metrics import seed_aggregate
-
     rows = []
     for (family, split), group in scores.groupby(["family", "split"], sort=False):
         row = {"family": family, "split": split}
@@ -163,9 +166,6 @@ def slot_accuracy(scores: pd.DataFrame) -> pd.DataFrame:
 def diagnostics_table(
     acc: pd.DataFrame, ceilings: dict[str, dict[str, dict[str, float]]], probes: list[dict]
 ):
-    from coralplan.planner.scores import LAYOUT, SPLIT_LABELS
-    from coralplan.tables import Table, fmt_num
-
     labels = {family: label for family, label, *_ in LAYOUT}
     table = Table(
         name="planner_diagnostics",
@@ -228,12 +228,6 @@ def write_diagnostics(
     stem,
     config: dict[str, Any],
 ) -> None:
-    from coralplan.io import read_parquet
-    from coralplan.planner import model as M
-    from coralplan.planner.data import read_split, scorable
-    from coralplan.provenance import provenance
-    from coralplan.tables import write_table
-
     scores = read_parquet(scores_path)
     splits = config["planner"]["eval_splits"]
     refs = {s: scorable(read_split(Path(splits_dir) / f"{s}.parquet")) for s in splits}

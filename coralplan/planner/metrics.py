@@ -21,7 +21,6 @@ import math
 
 import numpy as np
 import pandas as pd
-from sklearn.metrics import f1_score
 
 from coralplan import vocab
 
@@ -59,6 +58,8 @@ def slot_macro_f1(truth, predicted) -> float:
     labels = sorted(set(truth).union(predicted) - {NO_PLAN})
     if not labels:
         return math.nan
+    from sklearn.metrics import f1_score  # slow to import; most planner commands never score
+
     return float(f1_score(truth, predicted, labels=labels, average="macro", zero_division=0.0))
 
 
@@ -95,6 +96,8 @@ def pooled_micro_f1(ref: pd.DataFrame, slots: pd.DataFrame) -> float:
     labels = sorted(set(truth).union(pred) - {NO_PLAN})
     if not labels:
         return math.nan
+    from sklearn.metrics import f1_score  # slow to import; most planner commands never score
+
     return float(f1_score(truth, pred, labels=labels, average="micro", zero_division=0.0))
 
 

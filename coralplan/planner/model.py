@@ -18,15 +18,19 @@ import itertools
 import json
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import torch
 import yaml
 
 from coralplan import vocab
 from coralplan.paths import RESOURCES
 from coralplan.planner.parser import plan_to_json
+
+# torch is imported where it is used: it takes seconds, and the simulator, the twin and the
+# planner's cheap commands import this module.
+if TYPE_CHECKING:
+    import torch
 
 PROMPT_PATH = RESOURCES / "planner" / "prompt.yaml"
 SETTINGS = ("full", "instruction_only", "image_only")
@@ -193,6 +197,7 @@ def build_tiny_base(
     """Tokenizer trained on `texts` + `interface_texts()`, image processor and a Qwen2.5-VL
     initialised from `sizes["seed"]`; `train(model, processor)` (pretraining) runs before
     the folder is written. Returns what `train` returned."""
+    import torch
     from transformers import Qwen2_5_VLForConditionalGeneration, Qwen2VLImageProcessorPil
 
     tokenizer = build_tokenizer([*interface_texts(), *texts], sizes["vocab_size"])
@@ -215,6 +220,7 @@ def build_tiny_base(
 
 def random_init_like(base_dir: str | Path, seed: int):
     """The random initialisation a tiny base started from (its config, torch seed `seed`)."""
+    import torch
     from transformers import AutoConfig, Qwen2_5_VLForConditionalGeneration
 
     config = AutoConfig.from_pretrained(base_dir)
@@ -226,9 +232,13 @@ def random_init_like(base_dir: str | Path, seed: int):
 # ----------------------------------------------------------------- loading
 
 
-def load_base(base_dir: str | Path, dtype: torch.dtype = torch.float32, device: str = "cpu"):
-    """(model, PlanProcessor) from a `save_pretrained` folder: the tiny base or the 7B."""
+def load_base(base_dir: str | Path, dtype: torch.dtype | None = None, device: str = "cpu"):
+    """(model, PlanProcessor) from a `save_pretrained` folder: the tiny base or the 7B;
+    `dtype` None is float32."""
+    import torch
     from transformers import AutoImageProcessor, AutoTokenizer, Qwen2_5_VLForConditionalGeneration
+
+    dtype = torch.float32 if dtype is None else dtype
 
     base_dir = Path(base_dir)
     if not (base_dir / "config.json").exists():
@@ -318,6 +328,8 @@ class PlanProcessor:
         self, encoded: list[tuple[list[int], list[int]]], with_labels: bool
     ) -> dict[str, torch.Tensor]:
         """Left-padded input_ids, attention_mask, mm_token_type_ids (and labels)."""
+        import torch
+
         width = max(len(ids) for ids, _ in encoded)
         input_ids = torch.full((len(encoded), width), self.pad_id, dtype=torch.long)
         attention = torch.zeros((len(encoded), width), dtype=torch.long)
@@ -367,6 +379,8 @@ class ConstrainedPlanLogits:
         self.prompt_len = prompt_len
 
     def __call__(self, input_ids: torch.LongTensor, scores: torch.FloatTensor) -> torch.FloatTensor:
+        import torch
+
         mask = torch.full_like(scores, float("-inf"))
         for row in range(input_ids.shape[0]):
             allowed = self.trie.allowed(input_ids[row, self.prompt_len :].tolist())
@@ -385,6 +399,7 @@ def generate(
     trie: PlanTrie | None = None,
 ) -> list[str]:
     """Greedy batched generation; returns the raw decoded answers."""
+    import torch
     from transformers import LogitsProcessorList
 
     inputs = to_device(processor(images, prompts), model)
@@ -407,6 +422,8 @@ def generate(
 
 def resolve_compute(compute: dict[str, Any] | None) -> tuple[str, torch.dtype]:
     """(device, dtype) from the `planner.compute` config section."""
+    import torch
+
     compute = compute or {}
     device = compute.get("device", "auto")
     if device == "auto":

@@ -35,13 +35,17 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import torch
 import yaml
 
 from coralplan import vocab
+from coralplan.data.generator import SCENE_KINDS, sample_scene, write_png
 from coralplan.data.grammar import draw, pick
+from coralplan.data.render import World
+from coralplan.io import write_parquet
 from coralplan.paths import RESOURCES
+from coralplan.planner.data import load_image
 from coralplan.planner.train import optimiser_step
+from coralplan.world.corals import POOL_TARGETS
 
 log = logging.getLogger("coralplan.planner.pretrain")
 
@@ -128,9 +132,6 @@ def caption(
 
 def plan_images(cfg: dict[str, Any]) -> list[dict[str, Any]]:
     """Identity and composition of every pretraining image, before rendering."""
-    from coralplan.data.generator import SCENE_KINDS
-    from coralplan.world.corals import POOL_TARGETS
-
     rng = np.random.default_rng([int(cfg["seed"]), 21])
     targets = list(POOL_TARGETS)
     out = []
@@ -150,9 +151,6 @@ def plan_images(cfg: dict[str, Any]) -> list[dict[str, Any]]:
 
 def render_images(cfg: dict[str, Any], out_dir: str | Path) -> pd.DataFrame:
     """Render and caption the pretraining images into `out_dir/images/`; return their rows."""
-    from coralplan.data.generator import sample_scene, write_png
-    from coralplan.data.render import World
-
     lex = load_lexicon()
     out_dir = Path(out_dir)
     (out_dir / "images").mkdir(parents=True, exist_ok=True)
@@ -243,8 +241,6 @@ def text_corpus(cfg: dict[str, Any]) -> pd.DataFrame:
 
 def write_corpus(cfg: dict[str, Any], out_dir: str | Path) -> pd.DataFrame:
     """Render the images and write `out_dir/corpus.parquet` (captions, then text)."""
-    from coralplan.io import write_parquet
-
     frame = pd.concat([render_images(cfg, out_dir), text_corpus(cfg)], ignore_index=True)
     write_parquet(Path(out_dir) / "corpus.parquet", frame, metadata={"pretrain": cfg})
     return frame
@@ -268,7 +264,7 @@ def caption_prompt(tokenizer) -> str:
 
 def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg: dict) -> dict:
     """Train every weight of `model` on the corpus's caption and text objectives."""
-    from coralplan.planner.data import load_image
+    import torch  # here, not at module top: it takes seconds and every planner command imports us
 
     captions = corpus[corpus["kind"] == "caption"].reset_index(drop=True)
     texts = corpus[corpus["kind"] == "text"].reset_index(drop=True)

@@ -22,16 +22,21 @@ import logging
 import math
 import time
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import pandas as pd
-import torch
 
 from coralplan import vocab
+from coralplan.io import atomic_dir, write_json
 from coralplan.planner import model as M
 from coralplan.planner.data import load_images
 from coralplan.planner.parser import plan_to_json
+
+# torch is imported where it is used: it takes seconds, and every planner command imports
+# this module.
+if TYPE_CHECKING:
+    import torch
 
 log = logging.getLogger("coralplan.planner.train")
 
@@ -64,6 +69,8 @@ def optimiser_step(model, optim, sched, inputs) -> float:
 
 def encode_examples(base, processor, images, prompts, answers) -> list[Example]:
     """Tokenise every record and encode every image once with the frozen vision tower."""
+    import torch
+
     grids: list[torch.Tensor | None] = [None] * len(prompts)
     features: list[torch.Tensor | None] = [None] * len(prompts)
     with_image = [i for i, im in enumerate(images) if im is not None]
@@ -86,6 +93,7 @@ def encode_examples(base, processor, images, prompts, answers) -> list[Example]:
 
 def collate_examples(processor, examples: list[Example], model) -> dict[str, Any]:
     """Model inputs of one batch, image features passed as precomputed encoder outputs."""
+    import torch
     from transformers.modeling_outputs import BaseModelOutputWithPooling
 
     inputs = M.to_device(processor.collate([(e.ids, e.labels) for e in examples], True), model)
@@ -98,6 +106,7 @@ def collate_examples(processor, examples: list[Example], model) -> dict[str, Any
 
 
 def lora_model(base, lora_cfg: dict[str, Any], seed: int):
+    import torch
     from peft import LoraConfig, get_peft_model
 
     for param in base.parameters():
@@ -126,6 +135,8 @@ def train_adapter(
     resolved: dict[str, Any],
 ) -> dict[str, Any]:
     """Train one adapter and write it to `out_dir`; return the training summary."""
+    import torch
+
     use_image = M.setting_uses_image(setting)
     device, dtype = M.resolve_compute(train_cfg.get("compute"))
     base, processor = M.load_base(base_dir, dtype=dtype, device=device)
@@ -188,8 +199,6 @@ def train_adapter(
 
 def save_adapter(model, out_dir: str | Path, resolved: dict[str, Any]) -> None:
     """save_pretrained into a temporary sibling folder, then rename it into place."""
-    from coralplan.io import atomic_dir, write_json
-
     with atomic_dir(out_dir) as tmp:
         model.save_pretrained(tmp, safe_serialization=True)
         # peft's model-card stub, not part of the contract

@@ -14,6 +14,8 @@ from coralplan.io import read_parquet, read_parquet_metadata
 from coralplan.provenance import provenance
 from coralplan.report import compare, figures
 from coralplan.runtime import pin_threads
+from coralplan.scoring.metrics import settings_by_tightness
+from coralplan.sim.scene import colony_footprints
 
 log = logging.getLogger("coralplan.report")
 
@@ -94,8 +96,6 @@ def cmd_orbit(args: argparse.Namespace) -> None:
 
 
 def cmd_trajectories(args: argparse.Namespace) -> None:
-    from coralplan.sim.scene import colony_footprints
-
     config = json.loads(args.config_json)
     ids = config["report"]["trajectories"]["episode_ids"] or figures.choose_trajectory_episodes(
         read_parquet(args.scores)
@@ -124,7 +124,7 @@ def cmd_kc(args: argparse.Namespace) -> None:
 def cmd_sensitivity(args: argparse.Namespace) -> None:
     config = json.loads(args.config_json)
     scores = dict(_key_path(item) for item in args.scores)
-    order = compare.settings_by_tightness(config["scoring"]["settings"])
+    order = settings_by_tightness(config["scoring"]["settings"])
     frames = {s: read_parquet(scores[s]) for s in order}
     fig = figures.sensitivity(frames, config["scoring"]["settings"])
     _save(fig, args, config)

@@ -18,9 +18,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from coralplan import vocab
+from coralplan.data.dhash import pair_distances
 from coralplan.io import read_parquet, write_text
+from coralplan.planner.data import scorable
+from coralplan.planner.scores import aggregate
 from coralplan.report.published import format_value, load_published, round_half_up
-from coralplan.scoring.metrics import four_way_counts, verdict_agreement, wilson_interval
+from coralplan.scoring.metrics import (
+    four_way_counts,
+    settings_by_tightness,
+    verdict_agreement,
+    wilson_interval,
+)
 from coralplan.tables import Row, Table, render_csv, render_md
 
 KC_CELLS = ("both", "keeping_only", "coverage_only", "neither")
@@ -141,8 +150,6 @@ def planner_summary(frame: pd.DataFrame) -> pd.DataFrame:
     then mean and sample sd across seeds), so Table I and this comparison
     cannot disagree. `setting` is the Table I family (`full` = CoralPlan).
     """
-    from coralplan.planner.scores import aggregate
-
     missing = {"family", "split", "seed", *PLANNER_METRICS} - set(frame.columns)
     if missing:
         raise Unavailable(f"planner scores lack columns {sorted(missing)}")
@@ -314,7 +321,6 @@ def _records_measure(m: Mapping[str, Any], inputs: Inputs) -> Value:
 def _dhash_measure(m: Mapping[str, Any], inputs: Inputs) -> Value:
     if inputs.dhash is None:
         raise Unavailable("no dHash table (results/data/dhash.parquet)")
-    from coralplan.data.dhash import pair_distances
 
     dist = pair_distances(inputs.dhash, [("train", "test"), ("val", "test")])
     stat = m["stat"]
@@ -477,23 +483,6 @@ def _claim_oj_gap(inputs: Inputs) -> tuple[str, str]:
     return (SUPPORTED if ok else NOT_SUPPORTED), "; ".join(parts)
 
 
-def settings_by_tightness(settings: Mapping[str, Mapping[str, float]]) -> list[str]:
-    """Setting names from the loosest to the tightest patch/survey criteria.
-
-    The config reaches jobs as sorted JSON, so its key order is alphabetical;
-    the paper's order (Main, Mild, Medium, Strict) is the order of tightness.
-    """
-    return sorted(
-        settings,
-        key=lambda name: (
-            settings[name]["patch_min_fraction"],
-            -settings[name]["patch_tolerance_m"],
-            settings[name]["survey_min_span_m"],
-            name,
-        ),
-    )
-
-
 def _claim_sensitivity(inputs: Inputs) -> tuple[str, str]:
     settings = settings_by_tightness(inputs.config["scoring"]["settings"])
     overall, orbit = [], []
@@ -571,8 +560,6 @@ def constant_macro_f1_bound(references: pd.DataFrame) -> float:
     """Highest Plan-F1 (mean per-slot macro-F1) any constant plan can reach on these
     references: a constant answer c scores F1 = 2p/(1+p) on c (p its share) and 0 on
     the other K-1 present values, so a slot's macro-F1 is at most max_c 2p_c/(1+p_c)/K."""
-    from coralplan import vocab
-
     bounds = []
     for slot in vocab.PLAN_SLOTS:
         shares = references[slot].value_counts(normalize=True)
@@ -596,8 +583,6 @@ def _claim_majority_plan_f1(inputs: Inputs) -> tuple[str, str]:
             matches[name] &= round_half_up(value, 1) == f"{paper:.1f}"
         text = f"{split}: paper {paper:.1f}, macro {macro:.1f}, micro {micro:.1f}"
         if split in inputs.splits:
-            from coralplan.planner.data import scorable
-
             bound = constant_macro_f1_bound(scorable(inputs.splits[split]))
             text += f" (no constant plan exceeds macro {bound:.1f} here)"
         parts.append(text)
@@ -832,7 +817,6 @@ __all__ = [
     "load_inputs",
     "measure",
     "planner_summary",
-    "settings_by_tightness",
     "split_paired",
     "split_paired",
     "write_comparison",

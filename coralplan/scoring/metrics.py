@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.stats import binomtest
 
 from coralplan.planner.parser import MIN_ACCEPTED_FIELDS
 from coralplan.scoring.masks import iou_rle
@@ -63,6 +62,23 @@ class Criteria:
             patch_min_fraction=thresholds["patch_min_fraction"],
             survey_min_span_m=thresholds["survey_min_span_m"],
         )
+
+
+def settings_by_tightness(settings: Mapping[str, Mapping[str, float]]) -> list[str]:
+    """Setting names from the loosest to the tightest patch/survey criteria.
+
+    The config reaches jobs as sorted JSON, so its key order is alphabetical;
+    the paper's order (Main, Mild, Medium, Strict) is the order of tightness.
+    """
+    return sorted(
+        settings,
+        key=lambda name: (
+            settings[name]["patch_min_fraction"],
+            -settings[name]["patch_tolerance_m"],
+            settings[name]["survey_min_span_m"],
+            name,
+        ),
+    )
 
 
 def target_keeping(ious: Iterable[float], iou_threshold: float = 0.5) -> float:
@@ -247,6 +263,8 @@ def summarise_outcomes(scores: pd.DataFrame) -> dict[str, Any]:
 
 def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
     """Nominal Wilson score interval for k successes in n trials (scipy, method='wilson')."""
+    from scipy.stats import binomtest  # slow to import; episode scoring never needs it
+
     ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
     return float(ci.low), float(ci.high)
 

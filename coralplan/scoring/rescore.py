@@ -312,13 +312,11 @@ def margins(
     against its L_s (strict). Every number comes from `score_all` under the
     setting's `Criteria`, so it is the value the tables score.
     """
-    from coralplan.report.compare import settings_by_tightness
-
     main = metrics.Criteria.from_config(scoring_cfg)
     # Loosest to tightest (the config reaches jobs as key-sorted JSON).
     per_setting = {
         name: score_all(episodes, metrics.Criteria.from_config(scoring_cfg, name))
-        for name in settings_by_tightness(scoring_cfg["settings"])
+        for name in metrics.settings_by_tightness(scoring_cfg["settings"])
     }
     rows = []
     for label, sel in groups(per_setting[main.name]):

@@ -24,6 +24,18 @@ import sys
 import time
 from pathlib import Path
 
+import cv2
+import pandas as pd
+
+from coralplan.io import atomic_path, read_parquet, write_parquet, write_text
+from coralplan.planner.api import load_planner
+from coralplan.planner.parser import parse_plan
+from coralplan.runtime import pin_threads
+from coralplan.sim import plans as plan_mod
+from coralplan.sim.episode import PoolSim, initial_frame, log_table, plain, run_episode
+from coralplan.sim.manifest import build_manifest
+from coralplan.sim.scene import build_mjcf
+
 log = logging.getLogger("coralplan.sim")
 _ARGS = argparse.Namespace(threads=None)
 
@@ -38,23 +50,15 @@ def _threads(config: dict) -> int:
 
 
 def _pin(config: dict) -> None:
-    from coralplan.runtime import pin_threads
-
     pin_threads(_threads(config))
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def cmd_scene(args) -> None:
-    from coralplan.io import write_text
-    from coralplan.sim.scene import build_mjcf
-
     write_text(args.out, build_mjcf(_config(args)["sim"]))
 
 
 def cmd_manifest(args) -> None:
-    from coralplan.io import write_parquet
-    from coralplan.sim.manifest import build_manifest
-
     df = build_manifest(_config(args)["sim"])
     write_parquet(args.out, df, metadata={"manifest": {"n": len(df)}})
     log.info("%d episodes (%d labelled)", len(df), int(df["labelled"].sum()))
@@ -63,11 +67,6 @@ def cmd_manifest(args) -> None:
 def cmd_frames(args) -> None:
     config = _config(args)
     _pin(config)
-    import cv2
-
-    from coralplan.io import atomic_path, read_parquet
-    from coralplan.sim.episode import PoolSim, initial_frame
-
     man = read_parquet(args.manifest)
     pool = PoolSim(config["sim"], Path(args.scene).read_text(encoding="utf-8"))
     out = Path(args.out_dir)
@@ -83,8 +82,6 @@ def cmd_frames(args) -> None:
 
 
 def read_frame(path: str | Path):
-    import cv2
-
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:
         raise FileNotFoundError(f"initial frame {path} is missing or unreadable")
@@ -93,10 +90,6 @@ def read_frame(path: str | Path):
 
 def run_planner(planner, manifest, frames_dir: str | Path):
     """Predict and parse a plan for every episode; returns the plans DataFrame."""
-    import pandas as pd
-
-    from coralplan.planner.parser import parse_plan
-
     images = [read_frame(Path(frames_dir) / f"{e}.png") for e in manifest["episode_id"]]
     texts = list(manifest["task_text"])
     raw = planner.predict(images, texts)
@@ -116,10 +109,6 @@ def run_planner(planner, manifest, frames_dir: str | Path):
 def cmd_plans(args) -> None:
     config = _config(args)
     _pin(config)
-    from coralplan.io import read_parquet, write_parquet
-    from coralplan.planner.api import load_planner
-    from coralplan.sim import plans as plan_mod
-
     spec = json.loads(args.spec_json)
     if spec["kind"] == plan_mod.KIND:  # executor-only cohort: no model, no frames
         plans = plan_mod.reference_plans(read_parquet(args.manifest))
@@ -134,7 +123,6 @@ def cmd_plans(args) -> None:
         args.adapters_dir,
         **infer,
     )
-    from coralplan.runtime import pin_threads
 
     pin_threads(_threads(config))  # torch may be imported now
     plans = run_planner(planner, read_parquet(args.manifest), args.frames_dir)
@@ -149,9 +137,6 @@ def run_episodes(config: dict, args, episode_ids: list[str], outs: list[str]) ->
     not depend on which episodes ran before it in the same process (tested);
     batching only saves the process start-up and the scene compile.
     """
-    from coralplan.io import read_parquet, write_parquet
-    from coralplan.sim.episode import PoolSim, log_table, plain, run_episode
-
     man = read_parquet(args.manifest).set_index("episode_id", drop=False)
     plans = read_parquet(args.plans).set_index("episode_id", drop=False)
     for eid in episode_ids:

@@ -41,6 +41,15 @@ CAMERA = "rov_cam"
 VEHICLE = "rov"
 LAMPS = ("lamp_port", "lamp_stbd")
 
+# T200 at 12 V: cubic fits PWM(f) (us, f in kgf) of the Blue Robotics performance
+# table, forward and reverse halves (docs/vehicle_model.md). Between the halves'
+# zero-thrust ends lies the deadband.
+T200_12V_PWM_FORWARD = (1540.0, 159.9, -31.19, 3.771)  # c0 + c1 f + c2 f^2 + c3 f^3
+T200_12V_PWM_REVERSE = (1461.0, 199.2, 47.59, 7.359)
+T200_12V_MAX_KGF = (-2.92, 3.71)
+KGF = 9.80665
+PWM_NEUTRAL_US, PWM_SPAN_US = 1500.0, 400.0
+
 
 @dataclass(frozen=True)
 class Thruster:
@@ -72,6 +81,34 @@ def thrusters(vehicle: dict[str, Any]) -> list[Thruster]:
             )
         )
     return out
+
+
+class T200Curve:
+    """Thrust (N) of one T200 for a normalised command u in [-1, 1] at a supply voltage."""
+
+    def __init__(self, supply_voltage_v: float):
+        if abs(float(supply_voltage_v) - 12.0) > 1e-9:
+            raise ValueError(
+                f"config key 'sim.vehicle.supply_voltage_v': {supply_voltage_v} V has no "
+                "thrust table; only the Blue Robotics 12 V T200 curve is implemented"
+            )
+        lo, hi = T200_12V_MAX_KGF
+        f_fwd = np.linspace(0.0, hi, 400)
+        f_rev = np.linspace(lo, 0.0, 400)
+        pwm_fwd = np.polyval(T200_12V_PWM_FORWARD[::-1], f_fwd)
+        pwm_rev = np.polyval(T200_12V_PWM_REVERSE[::-1], f_rev)
+        # Monotonic PWM(f) on both halves (positive derivative everywhere), so the
+        # table inverts by interpolation; the gap between the halves is zero thrust.
+        self.pwm = np.concatenate([pwm_rev, pwm_fwd])
+        self.thrust = np.concatenate([f_rev, f_fwd]) * KGF
+        self.deadband_us = (float(pwm_rev[-1]), float(pwm_fwd[0]))
+        self.limits_n = (float(self(np.array([-1.0]))[0]), float(self(np.array([1.0]))[0]))
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        pwm = PWM_NEUTRAL_US + PWM_SPAN_US * np.clip(u, -1.0, 1.0)
+        out = np.interp(pwm, self.pwm, self.thrust)
+        dead = (pwm > self.deadband_us[0]) & (pwm < self.deadband_us[1])
+        return np.where(dead, 0.0, out)
 
 
 def camera_xyaxes(tilt_deg: float) -> np.ndarray:
@@ -128,7 +165,6 @@ def build_mjcf(sim: dict[str, Any]) -> str:
     hl, hw, depth = pool["length_m"] / 2, pool["width_m"] / 2, pool["depth_m"]
     wt = pool["wall_thickness_m"] / 2
     size = np.asarray(veh["size_m"]) / 2
-    from coralplan.sim.vehicle import T200Curve
 
     lo, hi = T200Curve(veh["supply_voltage_v"]).limits_n
     bodies = target_bodies(sim)

@@ -12,8 +12,8 @@ Plant (`Vehicle`, parameters in `config.sim.vehicle`, sources in docs/vehicle_mo
   roll/pitch torque); the tether force. MuJoCo's own fluid model is off
   (density and viscosity 0 in the scene), so the damping is the published model.
 - thrusters (`Thrusters`): normalised command u in [-1, 1] -> PWM 1500 + 400 u ->
-  thrust by the T200 curve at 12 V (hard deadband near 1500 us, then a soft
-  rise), then a first-order lag `thruster_tau_s` (MuJoCo `filterexact`).
+  thrust by the T200 curve at 12 V (`scene.T200Curve`: hard deadband near 1500 us,
+  then a soft rise), then a first-order lag `thruster_tau_s` (MuJoCo `filterexact`).
 
 Disturbances: `GaussMarkovCurrent` (seeded per episode) and `Tether` (cable drag
 plus a constant pull towards its deck anchor whose magnitude is an assumption).
@@ -38,16 +38,7 @@ from typing import Any
 import numpy as np
 
 from coralplan.scoring.geometry import quat_to_mat
-from coralplan.sim.scene import GRAVITY, VEHICLE, WATER_DENSITY, thrusters
-
-# T200 at 12 V: cubic fits PWM(f) (us, f in kgf) of the Blue Robotics performance
-# table, forward and reverse halves (docs/vehicle_model.md). Between the halves'
-# zero-thrust ends lies the deadband.
-T200_12V_PWM_FORWARD = (1540.0, 159.9, -31.19, 3.771)  # c0 + c1 f + c2 f^2 + c3 f^3
-T200_12V_PWM_REVERSE = (1461.0, 199.2, 47.59, 7.359)
-T200_12V_MAX_KGF = (-2.92, 3.71)
-KGF = 9.80665
-PWM_NEUTRAL_US, PWM_SPAN_US = 1500.0, 400.0
+from coralplan.sim.scene import GRAVITY, VEHICLE, WATER_DENSITY, T200Curve, thrusters
 
 
 def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
@@ -63,34 +54,6 @@ def euler_zyx(rot: np.ndarray) -> tuple[float, float, float]:
 
 
 # ---------------------------------------------------------------- thrusters
-
-
-class T200Curve:
-    """Thrust (N) of one T200 for a normalised command u in [-1, 1] at a supply voltage."""
-
-    def __init__(self, supply_voltage_v: float):
-        if abs(float(supply_voltage_v) - 12.0) > 1e-9:
-            raise ValueError(
-                f"config key 'sim.vehicle.supply_voltage_v': {supply_voltage_v} V has no "
-                "thrust table; only the Blue Robotics 12 V T200 curve is implemented"
-            )
-        lo, hi = T200_12V_MAX_KGF
-        f_fwd = np.linspace(0.0, hi, 400)
-        f_rev = np.linspace(lo, 0.0, 400)
-        pwm_fwd = np.polyval(T200_12V_PWM_FORWARD[::-1], f_fwd)
-        pwm_rev = np.polyval(T200_12V_PWM_REVERSE[::-1], f_rev)
-        # Monotonic PWM(f) on both halves (positive derivative everywhere), so the
-        # table inverts by interpolation; the gap between the halves is zero thrust.
-        self.pwm = np.concatenate([pwm_rev, pwm_fwd])
-        self.thrust = np.concatenate([f_rev, f_fwd]) * KGF
-        self.deadband_us = (float(pwm_rev[-1]), float(pwm_fwd[0]))
-        self.limits_n = (float(self(np.array([-1.0]))[0]), float(self(np.array([1.0]))[0]))
-
-    def __call__(self, u: np.ndarray) -> np.ndarray:
-        pwm = PWM_NEUTRAL_US + PWM_SPAN_US * np.clip(u, -1.0, 1.0)
-        out = np.interp(pwm, self.pwm, self.thrust)
-        dead = (pwm > self.deadband_us[0]) & (pwm < self.deadband_us[1])
-        return np.where(dead, 0.0, out)
 
 
 class Allocator:

@@ -271,12 +271,6 @@ def test_targets_follow_the_enabled_stages(config):
     assert "--planner" not in args
 
 
-def test_settings_order_is_by_tightness_not_by_name(config):
-    settings = json.loads(json.dumps(config["scoring"]["settings"], sort_keys=True))
-    assert list(settings) == ["Main", "Medium", "Mild", "Strict"]
-    assert compare.settings_by_tightness(settings) == ["Main", "Mild", "Medium", "Strict"]
-
-
 def test_sensitivity_claim(config):
     cfg = json.loads(json.dumps(config, sort_keys=True))
     inputs = compare.Inputs(config=cfg)

@@ -1,8 +1,11 @@
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
 
 from coralplan.scoring import geometry, masks, metrics
+from coralplan.workflow import load_config
 
 MAIN = metrics.Criteria()
 
@@ -170,6 +173,13 @@ def test_criteria_from_config_and_unknown_setting():
     assert metrics.Criteria.from_config(cfg) == MAIN
     with pytest.raises(KeyError, match="Strict"):
         metrics.Criteria.from_config(cfg, "Strict")
+
+
+def test_settings_order_is_by_tightness_not_by_name():
+    config = load_config()  # the default config's four settings
+    settings = json.loads(json.dumps(config["scoring"]["settings"], sort_keys=True))
+    assert list(settings) == ["Main", "Medium", "Mild", "Strict"]
+    assert metrics.settings_by_tightness(settings) == ["Main", "Mild", "Medium", "Strict"]
 
 
 def test_geometry_distance_azimuth_and_axis():

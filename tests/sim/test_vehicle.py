@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from coralplan.sim.episode import PoolSim
-from coralplan.sim.vehicle import T200Curve, WaypointController
+from coralplan.sim.scene import T200Curve
+from coralplan.sim.vehicle import WaypointController
 
 from .simcfg import config
 
