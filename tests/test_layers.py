@@ -31,7 +31,7 @@ LAZY_ALLOWED: dict[tuple[str, str], str] = {
         ("coralplan.hardware.twin", "coralplan.planner.api"),
         ("coralplan.hardware.twin", "coralplan.planner.targets"),
         ("coralplan.hardware.twin", "coralplan.runtime"),
-        ("coralplan.hardware.twin", "coralplan.sim.__main__"),
+        ("coralplan.hardware.twin", "coralplan.sim.plans"),
         ("coralplan.hardware.twin", "coralplan.sim.episode"),
         ("coralplan.hardware.twin", "coralplan.sim.mapper"),
         ("coralplan.hardware.twin", "coralplan.sim.navigation"),

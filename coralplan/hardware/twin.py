@@ -168,7 +168,7 @@ def plan_all(
     from coralplan.planner.api import load_planner
     from coralplan.planner.targets import inference_options
     from coralplan.runtime import pin_threads
-    from coralplan.sim.__main__ import run_planner
+    from coralplan.sim.plans import run_planner
 
     spec = hwt.planner_spec(config)
     planner = load_planner(spec, base_dir, adapters_dir, **inference_options(config))

@@ -25,11 +25,9 @@ import time
 from pathlib import Path
 
 import cv2
-import pandas as pd
 
 from coralplan.io import atomic_path, read_parquet, write_parquet, write_text
 from coralplan.planner.api import load_planner
-from coralplan.planner.parser import parse_plan
 from coralplan.runtime import pin_threads
 from coralplan.sim import plans as plan_mod
 from coralplan.sim.episode import PoolSim, initial_frame, log_table, plain, run_episode
@@ -81,31 +79,6 @@ def cmd_frames(args) -> None:
     log.info("%d initial frames in %s", len(man), out)
 
 
-def read_frame(path: str | Path):
-    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if img is None:
-        raise FileNotFoundError(f"initial frame {path} is missing or unreadable")
-    return img[..., ::-1].copy()
-
-
-def run_planner(planner, manifest, frames_dir: str | Path):
-    """Predict and parse a plan for every episode; returns the plans DataFrame."""
-    images = [read_frame(Path(frames_dir) / f"{e}.png") for e in manifest["episode_id"]]
-    texts = list(manifest["task_text"])
-    raw = planner.predict(images, texts)
-    if len(raw) != len(texts):
-        raise ValueError(f"planner returned {len(raw)} answers for {len(texts)} episodes")
-    rows = []
-    for eid, text in zip(manifest["episode_id"], raw, strict=True):
-        p = parse_plan(text)
-        rows.append(
-            dict(episode_id=eid, raw_text=str(text), accepted=bool(p.accepted),
-                 n_fields=int(p.n_fields), primitive=p.primitive, view=p.view,
-                 priority=p.priority, task_type=p.task_type, executable=bool(p.executable))
-        )  # fmt: skip
-    return pd.DataFrame(rows)
-
-
 def cmd_plans(args) -> None:
     config = _config(args)
     _pin(config)
@@ -125,7 +98,7 @@ def cmd_plans(args) -> None:
     )
 
     pin_threads(_threads(config))  # torch may be imported now
-    plans = run_planner(planner, read_parquet(args.manifest), args.frames_dir)
+    plans = plan_mod.run_planner(planner, read_parquet(args.manifest), args.frames_dir)
     write_parquet(args.out, plans, metadata={"planner": spec})
     log.info("%s: %d plans, %d executable", spec["name"], len(plans), int(plans.executable.sum()))
 

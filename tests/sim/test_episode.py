@@ -8,7 +8,6 @@ import pytest
 from coralplan import io
 from coralplan.scoring import masks, metrics
 from coralplan.sim import manifest
-from coralplan.sim.__main__ import run_planner
 from coralplan.sim.episode import (
     LOG_COLUMNS,
     META_KEYS,
@@ -17,6 +16,7 @@ from coralplan.sim.episode import (
     log_table,
     run_episode,
 )
+from coralplan.sim.plans import run_planner
 from coralplan.world import camera
 
 from .simcfg import config
