@@ -20,28 +20,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "coralplan"
 STAGES = ("data", "planner", "scoring", "sim", "hardware", "report")
 FLOOR = 0  # the top-level modules and coralplan.world
 # Function-level coralplan imports allowed anyway: {(importer, imported): why}. Keep it empty.
-_PENDING = "twin.py and targets.py are being edited in parallel (issue 13); hoisted next commit"
-LAZY_ALLOWED: dict[tuple[str, str], str] = {
-    pair: _PENDING
-    for pair in [
-        ("coralplan.hardware.targets", "coralplan.planner.targets"),
-        ("coralplan.hardware.twin", "coralplan.hardware.bag"),
-        ("coralplan.hardware.twin", "coralplan.hardware.merge"),
-        ("coralplan.hardware.twin", "coralplan.io"),
-        ("coralplan.hardware.twin", "coralplan.planner.api"),
-        ("coralplan.hardware.twin", "coralplan.planner.targets"),
-        ("coralplan.hardware.twin", "coralplan.runtime"),
-        ("coralplan.hardware.twin", "coralplan.sim.plans"),
-        ("coralplan.hardware.twin", "coralplan.sim.episode"),
-        ("coralplan.hardware.twin", "coralplan.sim.mapper"),
-        ("coralplan.hardware.twin", "coralplan.sim.navigation"),
-        ("coralplan.hardware.twin", "coralplan.sim.scene"),
-        ("coralplan.hardware.twin", "coralplan.world.corals"),
-        ("coralplan.report.targets", "coralplan.sim.targets"),
-        ("coralplan.sim.targets", "coralplan.planner.targets"),
-        ("coralplan.sim.targets", "coralplan.sim.manifest"),
-    ]
-}
+LAZY_ALLOWED: dict[tuple[str, str], str] = {}
 
 
 @dataclass(frozen=True)

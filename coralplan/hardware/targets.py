@@ -14,6 +14,7 @@ from typing import Any
 import pandas as pd
 
 from coralplan.hardware import logformat, pairs
+from coralplan.planner import targets as pt
 
 HW_DIR = "results/hardware"
 TABLES = "results/tables"
@@ -131,8 +132,6 @@ def planner_spec(config: Mapping[str, Any]) -> dict[str, Any]:
 
 def planner_files(config: Mapping[str, Any]) -> list[str]:
     """Files the planner of `planner_spec` loads (so its jobs wait for training)."""
-    from coralplan.planner import targets as pt
-
     spec = planner_spec(config)
     if spec["kind"] == "adapter":
         adapter = f"{pt.ADAPTERS_DIR}/{spec['setting']}/seed{int(spec['seed'])}"
@@ -143,6 +142,4 @@ def planner_files(config: Mapping[str, Any]) -> list[str]:
 
 
 def planner_dirs(config: Mapping[str, Any]) -> dict[str, str]:
-    from coralplan.planner import targets as pt
-
     return {"base": pt.base_dir(config), "adapters": pt.ADAPTERS_DIR}

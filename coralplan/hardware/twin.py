@@ -44,10 +44,21 @@ import pandas as pd
 
 from coralplan.hardware import logformat as lf
 from coralplan.hardware import targets as hwt
+from coralplan.hardware.bag import BagSettings, read_recording, write_recording
+from coralplan.hardware.merge import MergeSettings, start_camera_in_target_frame
 from coralplan.hardware.projection import world_to_mocap
-from coralplan.io import write_parquet
+from coralplan.io import atomic_path, read_parquet, write_parquet
+from coralplan.planner.api import load_planner
+from coralplan.planner.targets import inference_options
+from coralplan.runtime import pin_threads
 from coralplan.scoring.geometry import mat_to_quat, quat_to_mat
-from coralplan.sim.navigation import dropouts, noisy_poses
+from coralplan.sim import episode as sim_episode
+from coralplan.sim import scene
+from coralplan.sim.episode import plain
+from coralplan.sim.mapper import Pose
+from coralplan.sim.navigation import MocapNavigation, dropouts, noisy_poses
+from coralplan.sim.plans import run_planner
+from coralplan.world import corals
 
 SYNC_STROBES_S = (0.1, 1.1, 2.1)  # sim times of the strobe flashes seen on both clocks
 SYNC_STAMP_SD_S = 0.0003  # timestamp noise of one strobe on either clock
@@ -60,9 +71,6 @@ def transient_s(config: Mapping[str, Any]) -> float:
 
 def merge_settings(config: Mapping[str, Any]):
     """Merge settings from the config: sync tolerances and the simulator's frame rules."""
-    from coralplan.hardware.bag import BagSettings
-    from coralplan.hardware.merge import MergeSettings
-
     sync = config["hardware"]["sync"]
     return MergeSettings(
         sync_tolerance_s=sync["tolerance_s"],
@@ -119,13 +127,8 @@ def counterpart_pool(config: Mapping[str, Any], pair: Mapping[str, Any]):
     target-relative start (the same initial layout, whatever the pool's mocap
     frame); for the twin both sides use the pair's seeded start pose.
     """
-    from coralplan.sim import episode as sim_episode
-
     pool = sim_episode.PoolSim(config["sim"])
     if hwt.uses_real_logs(config):
-        from coralplan.hardware.bag import read_recording
-        from coralplan.hardware.merge import start_camera_in_target_frame
-
         settings = merge_settings(config)
         folder = hwt.log_folder(config, pair["hw_episode_id"])
         rel = start_camera_in_target_frame(read_recording(folder, settings.bag), settings)
@@ -136,9 +139,6 @@ def counterpart_pool(config: Mapping[str, Any], pair: Mapping[str, Any]):
 
 def write_frames(config: Mapping[str, Any], out_dir: Path) -> pd.DataFrame:
     """Initial on-board frame of every planned episode (PNG) and their task texts."""
-    from coralplan.io import atomic_path, write_parquet
-    from coralplan.sim import episode as sim_episode
-
     rows = []
     for pair_id, eid in planned_episodes(config):
         pair = pair_row(config, pair_id)
@@ -164,12 +164,6 @@ def plan_all(
     config: Mapping[str, Any], frames_dir: Path, out: Path, base_dir: Path, adapters_dir: Path
 ) -> pd.DataFrame:
     """One batched planner run over every initial frame (the simulator's own helper)."""
-    from coralplan.io import read_parquet, write_parquet
-    from coralplan.planner.api import load_planner
-    from coralplan.planner.targets import inference_options
-    from coralplan.runtime import pin_threads
-    from coralplan.sim.plans import run_planner
-
     spec = hwt.planner_spec(config)
     planner = load_planner(spec, base_dir, adapters_dir, **inference_options(config))
     pin_threads(int(config["threads_per_job"]))  # torch may be imported now
@@ -179,9 +173,6 @@ def plan_all(
 
 
 def plan_of(plans_path: Path, episode_id: str) -> dict[str, Any]:
-    from coralplan.io import read_parquet
-    from coralplan.sim.episode import plain
-
     plans = read_parquet(plans_path)
     sel = plans[plans["episode_id"] == episode_id]
     if len(sel) != 1:
@@ -196,8 +187,6 @@ def simulate_counterpart(
     config: Mapping[str, Any], pair_id: str, out: Path, plans_path: Path
 ) -> None:
     """The simulated side of a pair: the simulator's own episode runner, unchanged."""
-    from coralplan.sim import episode as sim_episode
-
     pair = pair_row(config, pair_id)
     row = episode_row(config, pair, pair["sim_episode_id"])
     plan = plan_of(plans_path, row["episode_id"])
@@ -279,8 +268,6 @@ class _Twin:
     """One pair's perturbed pool, nominal vehicle and distorting camera."""
 
     def __init__(self, config: Mapping[str, Any], pair_id: str):
-        from coralplan.sim import episode as E
-
         sim = config["sim"]
         self.twin = config["hardware"]["twin"]
         self.pair = pair_row(config, pair_id)
@@ -290,7 +277,7 @@ class _Twin:
         self.sim = sim
         plant = {**sim, "vehicle": {**sim["vehicle"]}}
         plant["vehicle"]["mass_kg"] = sim["vehicle"]["mass_kg"] * self.pert["mass_factor"]
-        self.pool = E.PoolSim(plant)
+        self.pool = sim_episode.PoolSim(plant)
         self.pool.vehicle.damping_scale = self.pert["drag_factor"]
         self.dist_true = np.asarray(self.pert["dist_true"], float)
         self.map_x, self.map_y = _distortion_maps(self.pool.k, self.dist_true, self.pool.shape)
@@ -303,8 +290,6 @@ class _Twin:
         return out.astype(bool)
 
     def start(self) -> np.ndarray:
-        from coralplan.sim import scene
-
         scene.apply_lighting(self.pool.model, self.row["lighting"])
         cam_start = self.pool.start_camera(self.row["target"], int(self.row["seed"]))
         self.pool.reset(self.row["target"], cam_start)
@@ -326,10 +311,6 @@ def twin_initial_frame(config: Mapping[str, Any], pair_id: str) -> np.ndarray:
 
 def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path: Path) -> None:
     """Run the twin for one pair and write its log folder `out` atomically."""
-    from coralplan.sim import episode as E
-    from coralplan.sim.mapper import Pose
-    from coralplan.sim.navigation import MocapNavigation
-
     sim = config["sim"]
     tw = _Twin(config, pair_id)
     twin, pair, row, pert = tw.twin, tw.pair, tw.row, tw.pert
@@ -355,13 +336,15 @@ def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path:
         if executed is not None:
             traj = pool.mapper(tid).plan(executed, target_meas, start_meas)
         else:
-            traj = E.hold_trajectory(start_meas, target_meas.pos, sim["episode"]["idle_s"])
+            traj = sim_episode.hold_trajectory(
+                start_meas, target_meas.pos, sim["episode"]["idle_s"]
+            )
 
         nav = MocapNavigation(
             twin_navigation(sim, twin), np.random.default_rng([pert["noise_seed"], 1])
         )
         # Its own current fluctuation (seeded by the pair's noise seed), mean from the draw.
-        _, current, tether = E.disturbances(sim, pert["noise_seed"], pert["current_mps"])
+        _, current, tether = sim_episode.disturbances(sim, pert["noise_seed"], pert["current_mps"])
         pool.vehicle.tether = tether
         dt_ctrl = (
             max(1, int(round(1.0 / (sim["control_hz"] * sim["timestep_s"])))) * sim["timestep_s"]
@@ -379,7 +362,9 @@ def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path:
             frames.append(t)
             masks.append(tw.mask(pool.observed_mask(tid)))
 
-        mission = E.run_mission(pool, traj, executed, nav, current, E.Hooks(on_frame, actuate), sim)
+        mission = sim_episode.run_mission(
+            pool, traj, executed, nav, current, sim_episode.Hooks(on_frame, actuate), sim
+        )
         m, d = pool.model, pool.data
         tgt_body_pos = np.array(d.xpos[info.body])
         cam_pos_b = np.array(m.cam_pos[pool.cam_id])
@@ -465,7 +450,7 @@ def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path:
         "notes": "emulated hardware (pool twin); perturbation: "
         + ", ".join(f"{k}={v}" for k, v in sorted(pert.items()) if k != "noise_seed"),
         "twin_perturbation": pert,
-        **E.mission_meta(mission, traj, sim),
+        **sim_episode.mission_meta(mission, traj, sim),
     }
     ok = np.flatnonzero(status == "ok")
     recording = lf.Recording(
@@ -474,12 +459,9 @@ def emulate_pair(config: Mapping[str, Any], pair_id: str, out: Path, plans_path:
         masks={int(i): _noisy_mask(masks[i], rng, twin["mask_edge_flip"]) for i in ok},
         images={0: image0},
     )  # fmt: skip
-    from coralplan.hardware.bag import write_recording
 
     write_recording(out, recording, config["hardware"])  # hardware.twin.format: folder or bag
 
 
 def _colony(tid: str):
-    from coralplan.world import corals
-
     return corals.POOL_TARGETS[tid]

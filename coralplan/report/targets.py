@@ -14,6 +14,8 @@ import shlex
 from collections.abc import Mapping
 from typing import Any
 
+from coralplan.sim import targets as sim_targets
+
 FIG_DIR = "results/figures"
 COMPARE_STEM = "results/compare_to_paper"
 DATA_DIR = "results/data"
@@ -46,22 +48,16 @@ def enabled(config: Mapping[str, Any], stage: str) -> bool:
 
 def sim_planner(config: Mapping[str, Any]) -> str:
     """The planner whose factorial episodes are read: report.sim_planner or the sim default."""
-    from coralplan.sim import targets as sim_targets
-
     return config["report"]["sim_planner"] or sim_targets.default_planner(config)
 
 
 def factorial_scores(config: Mapping[str, Any], setting: str) -> str:
-    from coralplan.sim import targets as sim_targets
-
     return sim_targets.score_file(config, sim_planner(config), setting)
 
 
 def episode_logs(config: Mapping[str, Any]) -> list[str]:
     """Every frozen episode log of the report's planner: the orbit-sweep figure picks one
     of them from the scores at run time, so all are its inputs."""
-    from coralplan.sim import targets as sim_targets
-
     return sim_targets.episode_logs(config, sim_planner(config))
 
 
@@ -69,8 +65,6 @@ def trajectories_planner(config: Mapping[str, Any]) -> str:
     """The cohort the trajectories figure draws: report.trajectories.planner; if null,
     the executor-only cohort (first planner of kind reference: every primitive is
     executed), else the report's planner."""
-    from coralplan.sim import targets as sim_targets
-
     chosen = config["report"]["trajectories"]["planner"]
     if chosen is not None:
         sim_targets.planner_spec(config, chosen)  # names a sim planner, or a clear error
@@ -82,8 +76,6 @@ def trajectories_planner(config: Mapping[str, Any]) -> str:
 
 
 def trajectory_inputs(config: Mapping[str, Any]) -> dict[str, Any]:
-    from coralplan.sim import targets as sim_targets
-
     planner = trajectories_planner(config)
     return {
         "scores": sim_targets.score_file(config, planner, config["scoring"]["main_setting"]),

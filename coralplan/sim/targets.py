@@ -15,7 +15,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from coralplan.sim.manifest import episode_ids
+from coralplan.planner import targets as pt
+from coralplan.sim.manifest import episode_id, episode_ids
 
 SIM_DIR = "results/sim"
 SCORING_DIR = "results/scoring"
@@ -82,8 +83,6 @@ def batch_outputs(config: Mapping[str, Any]) -> list[str]:
     """Output patterns of one episode batch job: every turbidity x lighting episode of
     one planner, target and reference primitive (wildcards planner, target, primitive),
     at the per-episode paths of `episode_logs`."""
-    from coralplan.sim.manifest import episode_id
-
     sim = config["sim"]
     return [
         f"{SIM_DIR}/{{planner}}/episodes/"
@@ -95,8 +94,6 @@ def batch_outputs(config: Mapping[str, Any]) -> list[str]:
 
 
 def batch_episode_ids(config: Mapping[str, Any], target: str, primitive: str) -> list[str]:
-    from coralplan.sim.manifest import episode_id
-
     sim = config["sim"]
     return [
         episode_id(target, t, lt, primitive) for t in sim["turbidity"] for lt in sim["lighting"]
@@ -109,8 +106,6 @@ def cohort_logs(config: Mapping[str, Any], name: str) -> list[str]:
 
 def planner_model_inputs(config: Mapping[str, Any], planner: str) -> list[str]:
     """Files the planner needs before it can predict (none for keyword rules)."""
-    from coralplan.planner import targets as pt
-
     spec = planner_spec(config, planner)
     if spec["kind"] == "adapter":
         adapter = (
