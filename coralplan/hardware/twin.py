@@ -58,11 +58,12 @@ from coralplan.planner.api import load_planner
 from coralplan.planner.targets import inference_options
 from coralplan.runtime import pin_threads
 from coralplan.scoring.geometry import mat_to_quat, quat_to_mat
-from coralplan.sim import corals, scene
+from coralplan.sim import scene
 from coralplan.sim import episode as sim_episode
-from coralplan.sim.__main__ import run_planner
 from coralplan.sim.mapper import Pose, Trajectory
 from coralplan.sim.navigation import MocapNavigation, dropouts, noisy_poses
+from coralplan.sim.plans import run_planner
+from coralplan.world import corals
 
 SYNC_STROBES_S = (0.1, 1.1, 2.1)  # sim times of the strobe flashes seen on both clocks
 SYNC_STAMP_SD_S = 0.0003  # timestamp noise of one strobe on either clock

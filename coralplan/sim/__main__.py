@@ -10,11 +10,8 @@ passes the validated config) so a job never re-reads config files.
              (kind reference: the manifest's reference primitives, coralplan.sim.plans)
   episode    execute one episode and write its frozen log
   episodes   execute a batch of episodes in one process, one frozen log each
-  score      score all frozen logs of a planner under one named setting
-  unlabelled list the unlabelled recordings (excluded from every analysis)
-  table-exec Table II of one planner's cohort (+ its four-way counts)
-  table-sens Table III, its group counts and the sensitivity grids (default planner)
-  table-margins  execution margins of every planner's cohort
+
+The frozen logs are scored by the scoring stage (`python -m coralplan.scoring`).
 """
 
 from __future__ import annotations
@@ -27,7 +24,15 @@ import sys
 import time
 from pathlib import Path
 
-from coralplan.report.provenance import provenance
+import cv2
+
+from coralplan.io import atomic_path, read_parquet, write_parquet, write_text
+from coralplan.planner.api import load_planner
+from coralplan.runtime import pin_threads
+from coralplan.sim import plans as plan_mod
+from coralplan.sim.episode import PoolSim, initial_frame, log_table, plain, run_episode
+from coralplan.sim.manifest import build_manifest
+from coralplan.sim.scene import build_mjcf
 
 log = logging.getLogger("coralplan.sim")
 _ARGS = argparse.Namespace(threads=None)
@@ -43,23 +48,15 @@ def _threads(config: dict) -> int:
 
 
 def _pin(config: dict) -> None:
-    from coralplan.runtime import pin_threads
-
     pin_threads(_threads(config))
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def cmd_scene(args) -> None:
-    from coralplan.io import write_text
-    from coralplan.sim.scene import build_mjcf
-
     write_text(args.out, build_mjcf(_config(args)["sim"]))
 
 
 def cmd_manifest(args) -> None:
-    from coralplan.io import write_parquet
-    from coralplan.sim.manifest import build_manifest
-
     df = build_manifest(_config(args)["sim"])
     write_parquet(args.out, df, metadata={"manifest": {"n": len(df)}})
     log.info("%d episodes (%d labelled)", len(df), int(df["labelled"].sum()))
@@ -68,11 +65,6 @@ def cmd_manifest(args) -> None:
 def cmd_frames(args) -> None:
     config = _config(args)
     _pin(config)
-    import cv2
-
-    from coralplan.io import atomic_path, read_parquet
-    from coralplan.sim.episode import PoolSim, initial_frame
-
     man = read_parquet(args.manifest)
     pool = PoolSim(config["sim"], Path(args.scene).read_text(encoding="utf-8"))
     out = Path(args.out_dir)
@@ -87,44 +79,9 @@ def cmd_frames(args) -> None:
     log.info("%d initial frames in %s", len(man), out)
 
 
-def read_frame(path: str | Path):
-    import cv2
-
-    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if img is None:
-        raise FileNotFoundError(f"initial frame {path} is missing or unreadable")
-    return img[..., ::-1].copy()
-
-
-def run_planner(planner, manifest, frames_dir: str | Path):
-    """Predict and parse a plan for every episode; returns the plans DataFrame."""
-    import pandas as pd
-
-    from coralplan.planner.parser import parse_plan
-
-    images = [read_frame(Path(frames_dir) / f"{e}.png") for e in manifest["episode_id"]]
-    texts = list(manifest["task_text"])
-    raw = planner.predict(images, texts)
-    if len(raw) != len(texts):
-        raise ValueError(f"planner returned {len(raw)} answers for {len(texts)} episodes")
-    rows = []
-    for eid, text in zip(manifest["episode_id"], raw, strict=True):
-        p = parse_plan(text)
-        rows.append(
-            dict(episode_id=eid, raw_text=str(text), accepted=bool(p.accepted),
-                 n_fields=int(p.n_fields), primitive=p.primitive, view=p.view,
-                 priority=p.priority, task_type=p.task_type, executable=bool(p.executable))
-        )  # fmt: skip
-    return pd.DataFrame(rows)
-
-
 def cmd_plans(args) -> None:
     config = _config(args)
     _pin(config)
-    from coralplan.io import read_parquet, write_parquet
-    from coralplan.planner.api import load_planner
-    from coralplan.sim import plans as plan_mod
-
     spec = json.loads(args.spec_json)
     if spec["kind"] == plan_mod.KIND:  # executor-only cohort: no model, no frames
         plans = plan_mod.reference_plans(read_parquet(args.manifest))
@@ -139,10 +96,9 @@ def cmd_plans(args) -> None:
         args.adapters_dir,
         **infer,
     )
-    from coralplan.runtime import pin_threads
 
     pin_threads(_threads(config))  # torch may be imported now
-    plans = run_planner(planner, read_parquet(args.manifest), args.frames_dir)
+    plans = plan_mod.run_planner(planner, read_parquet(args.manifest), args.frames_dir)
     write_parquet(args.out, plans, metadata={"planner": spec})
     log.info("%s: %d plans, %d executable", spec["name"], len(plans), int(plans.executable.sum()))
 
@@ -154,9 +110,6 @@ def run_episodes(config: dict, args, episode_ids: list[str], outs: list[str]) ->
     not depend on which episodes ran before it in the same process (tested);
     batching only saves the process start-up and the scene compile.
     """
-    from coralplan.io import read_parquet, write_parquet
-    from coralplan.sim.episode import PoolSim, log_table, plain, run_episode
-
     man = read_parquet(args.manifest).set_index("episode_id", drop=False)
     plans = read_parquet(args.plans).set_index("episode_id", drop=False)
     for eid in episode_ids:
@@ -197,98 +150,6 @@ def cmd_episodes(args) -> None:
     run_episodes(config, args, ids, [str(Path(args.out_dir) / f"{e}.parquet") for e in ids])
 
 
-def cmd_score(args) -> None:
-    config = _config(args)
-    _pin(config)
-    from coralplan.io import write_parquet
-    from coralplan.scoring.metrics import Criteria
-    from coralplan.sim import rescore
-
-    episodes = [rescore.load_episode(p) for p in args.logs]
-    labelled, unlabelled = rescore.split_labelled(episodes)
-    crit = Criteria.from_config(config["scoring"], args.setting)
-    scores = rescore.score_all(labelled, crit)
-    write_parquet(
-        args.out, scores, metadata={"scoring": {"setting": args.setting, "n": len(scores)}}
-    )
-    log.info(
-        "%s: %d episodes scored, %d unlabelled excluded", args.setting, len(scores), len(unlabelled)
-    )
-
-
-def cmd_unlabelled(args) -> None:
-    """List the unlabelled recordings that every analysis excludes."""
-    config = _config(args)
-    from coralplan.sim import rescore
-
-    _, unlabelled = rescore.split_labelled(rescore.load_episode(p) for p in args.logs)
-    prov = provenance(config, note="unlabelled recordings: excluded from all analyses")
-    rescore.write_csv(args.out, rescore.unlabelled_listing(unlabelled), prov)
-    log.info("%d unlabelled recordings listed", len(unlabelled))
-
-
-def cmd_table_exec(args) -> None:
-    config = _config(args)
-    from coralplan.io import read_parquet
-    from coralplan.report.tables import write_table
-    from coralplan.sim import rescore
-
-    scores = read_parquet(args.scores)
-    prov = provenance(config, source=args.scores, planner=args.planner)
-    name = "exec" if not args.suffix else f"exec_{args.planner}"
-    table = rescore.execution_table(scores, name, args.planner, kind=args.kind)
-    write_table(args.stem, table, prov)
-    rescore.write_csv(args.counts, rescore.counts_frame(scores), prov)
-
-
-def cmd_table_margins(args) -> None:
-    """Execution margins of every cohort (its logs' `planner` metadata names it)."""
-    config = _config(args)
-    import pandas as pd
-
-    from coralplan.report.tables import write_table
-    from coralplan.sim import rescore
-
-    by_planner: dict[str, list] = {p: [] for p in args.planners}
-    for path in args.logs:
-        ep = rescore.load_episode(path)
-        planner = ep.meta.get("planner")
-        if planner not in by_planner:
-            raise ValueError(
-                f"{path}: planner {planner!r} is not one of --planners {args.planners}"
-            )
-        by_planner[planner].append(ep)
-    frames = []
-    for planner, episodes in by_planner.items():
-        labelled, _ = rescore.split_labelled(episodes)
-        if not labelled:
-            raise ValueError(f"planner {planner!r}: no labelled episode logs given")
-        frames.append(rescore.margins(labelled, config["scoring"], planner))
-    prov = provenance(config, planners=list(args.planners))
-    write_table(args.stem, rescore.margins_table(pd.concat(frames, ignore_index=True)), prov)
-
-
-def cmd_table_sens(args) -> None:
-    config = _config(args)
-    from coralplan.io import read_parquet
-    from coralplan.report.tables import write_table
-    from coralplan.sim import rescore
-
-    settings = config["scoring"]["settings"]
-    # Rows in the order of --scores (config order; the JSON config is key-sorted).
-    per = {Path(p).stem: read_parquet(p) for p in args.scores}
-    unknown = [name for name in per if name not in settings]
-    if unknown:
-        raise KeyError(f"score files {unknown} name no setting of config scoring.settings")
-    prov = provenance(config, source=list(args.scores))
-    write_table(args.stem, rescore.sensitivity_table(per, settings), prov)
-    rescore.write_csv(args.groups, rescore.group_counts_by_setting(per), prov)
-    episodes, _ = rescore.split_labelled(rescore.load_episode(p) for p in args.logs)
-    grid, sweep = rescore.grids(episodes, config["scoring"], config["sim"]["sensitivity"])
-    rescore.write_csv(args.grid, grid, prov)
-    rescore.write_csv(args.sweep, sweep, prov)
-
-
 def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     ap = argparse.ArgumentParser(prog="python -m coralplan.sim")
@@ -322,13 +183,6 @@ def main(argv: list[str] | None = None) -> int:
     add("episode", cmd_episode, "manifest", "scene", "plans", "episode", "planner", "out")
     add("episodes", cmd_episodes, "manifest", "scene", "plans", "planner", "out-dir",
         many=("episodes",))  # fmt: skip
-    add("score", cmd_score, "setting", "out", many=("logs",))
-    add("unlabelled", cmd_unlabelled, "out", many=("logs",))
-    p = add("table-exec", cmd_table_exec, "scores", "planner", "stem", "counts")
-    p.add_argument("--suffix", action="store_true", help="a non-default planner's table")
-    p.add_argument("--kind", default="", help="the planner's kind (reference: executor only)")
-    add("table-margins", cmd_table_margins, "stem", many=("planners", "logs"))
-    add("table-sens", cmd_table_sens, "stem", "groups", "grid", "sweep", many=("scores", "logs"))
     args = ap.parse_args(argv)
     global _ARGS
     _ARGS = args
