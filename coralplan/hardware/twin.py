@@ -58,8 +58,8 @@ from coralplan.planner.api import load_planner
 from coralplan.planner.targets import inference_options
 from coralplan.runtime import pin_threads
 from coralplan.scoring.geometry import mat_to_quat, quat_to_mat
-from coralplan.sim import scene
 from coralplan.sim import episode as sim_episode
+from coralplan.sim import scene
 from coralplan.sim.mapper import Pose, Trajectory
 from coralplan.sim.navigation import MocapNavigation, dropouts, noisy_poses
 from coralplan.sim.plans import run_planner
