@@ -57,14 +57,15 @@ def main() -> None:
         validate_config(config)
     os.environ["OMP_NUM_THREADS"] = str(config["threads_per_job"])
 
+    from coralplan import layout
     from coralplan.hardware import targets, twin
     from coralplan.hardware.merge import merge_folder
     from coralplan.hardware.paired import score_pairs
+    from coralplan.planner import targets as planner_targets
     from coralplan.scoring.metrics import Criteria
 
     manifest = targets.pair_manifest(config)
     pair_ids = manifest["pair_id"].tolist()[: args.pairs]
-    dirs = targets.planner_dirs(config)
     settings = twin.merge_settings(config)
     t_twin, t_merge, frames, samples = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
@@ -74,7 +75,8 @@ def main() -> None:
         frame_index = twin.write_frames(config, tmp / "frames")
         t_frames = time.perf_counter() - t0
         plans = tmp / "plans.parquet"
-        twin.plan_all(config, tmp / "frames", plans, Path(dirs["base"]), Path(dirs["adapters"]))
+        base, adapters = Path(planner_targets.base_dir(config)), Path(layout.ADAPTERS_DIR)
+        twin.plan_all(config, tmp / "frames", plans, base, adapters)
         t_plans = time.perf_counter() - t0 - t_frames
         print(f"{len(frame_index)} initial frames {t_frames:.2f} s, batched plans {t_plans:.2f} s")
         for pid in pair_ids:

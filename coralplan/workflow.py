@@ -15,6 +15,7 @@ from typing import Any
 import jsonschema
 import yaml
 
+from coralplan.layout import TWIN_LOGS_DIR
 from coralplan.paths import REPO_ROOT
 
 SCHEMA_DIR = REPO_ROOT / "workflow" / "schemas"
@@ -74,6 +75,7 @@ def _check_cross_keys(config: dict[str, Any]) -> None:
     if abs(total - 1.0) > 1e-9:
         raise ConfigError(f"config key 'data.split.fractions': fractions sum to {total}, not 1")
     _check_planner_base(config["planner"]["base"])
+    _check_logs_dir((config.get("hardware") or {}).get("logs_dir"))
     if config["planner"]["pretrain"]["seed"] == data["generator"]["seed"]:
         raise ConfigError(
             "config key 'planner.pretrain.seed': must differ from data.generator.seed "
@@ -92,6 +94,20 @@ def _check_planner_base(base: str) -> None:
             f"config key 'planner.base': '{base}' is neither 'tiny' nor a model folder "
             "holding config.json (a local Qwen2.5-VL-7B-Instruct in save_pretrained layout; "
             "nothing is downloaded)"
+        )
+
+
+def _check_logs_dir(logs_dir: str | None) -> None:
+    """Real recordings never lie where the emulated twin writes its own: the twin's rule
+    could otherwise overwrite one."""
+    if logs_dir is None:
+        return
+    # Both relative to the working directory, as the rules read them.
+    twin, given = Path(TWIN_LOGS_DIR).resolve(), Path(logs_dir).resolve()
+    if given == twin or twin in given.parents or given in twin.parents:
+        raise ConfigError(
+            f"config key 'hardware.logs_dir': '{logs_dir}' holds or lies in the emulated "
+            f"twin's folder {TWIN_LOGS_DIR}; keep real recordings outside results/"
         )
 
 
@@ -130,3 +146,56 @@ def config_hash(config: dict[str, Any]) -> str:
     """Short stable hash of the resolved config, stamped on every table."""
     blob = json.dumps(config, sort_keys=True, default=str).encode()
     return hashlib.sha256(blob).hexdigest()[:12]
+
+
+# What a provenance stamp's data-source label reads (report.provenance.data_source_label).
+PROVENANCE_KEYS = (("data", "source"), ("data", "release"), ("hardware", "logs_dir"))
+
+
+def provenance_keys(config: dict[str, Any], hardware: bool = True) -> dict[str, Any]:
+    """The keys every job config carries beside its own, for its provenance stamp.
+    `hardware=False` for the stages whose stamp names only the CoralVLM data (data,
+    planner)."""
+    return config_subset(config, PROVENANCE_KEYS if hardware else PROVENANCE_KEYS[:2])
+
+
+def scoring_with(config: dict[str, Any], *settings: str) -> dict[str, Any]:
+    """config['scoring'] holding only the named settings (default: the main one): a
+    scoring job gets the settings it scores under, so a new one reruns no other job."""
+    scoring = config["scoring"]
+    names = settings or (scoring["main_setting"],)
+    return {
+        **{k: v for k, v in scoring.items() if k != "settings"},
+        "settings": {name: scoring["settings"][name] for name in names},
+    }
+
+
+def refuse_unless(allowed: bool, message: str):
+    """A rule input that is nothing while `allowed`, else an input function failing with
+    `message`: the rules of a stage the config leaves out stay defined (the target lists
+    decide what is built), but naming one of their outputs cannot build it."""
+    if allowed:
+        return []
+
+    def refuse(wildcards):  # noqa: ARG001 (Snakemake passes the job's wildcards)
+        raise ConfigError(message)
+
+    return refuse
+
+
+def config_subset(config: dict[str, Any], keys) -> dict[str, Any]:
+    """The part of `config` at the key paths `keys` (tuples of keys), nested as in
+    `config`; a path the config does not hold is left out."""
+    out: dict[str, Any] = {}
+    for path in keys:
+        node: Any = config
+        for part in path:
+            if not isinstance(node, dict) or part not in node:
+                break
+            node = node[part]
+        else:
+            target = out
+            for part in path[:-1]:
+                target = target.setdefault(part, {})
+            target[path[-1]] = json.loads(json.dumps(node))
+    return out

@@ -10,8 +10,12 @@ from pathlib import Path
 
 from snakemake.utils import min_version
 
-from coralplan.data.targets import SPLIT_NAMES
-from coralplan.workflow import config_hash, validate_config
+from coralplan.workflow import (
+    provenance_keys,
+    refuse_unless,
+    scoring_with,
+    validate_config,
+)
 
 min_version("9.0")
 
@@ -20,7 +24,6 @@ min_version("9.0")
 # from the schemas are filled in so rules can index config directly.
 validate_config(config, Path(workflow.basedir) / "workflow")
 
-CONFIG_HASH = config_hash(config)
 THREADS = config["threads_per_job"]
 
 
@@ -46,32 +49,11 @@ def all_targets(wildcards):
     return targets
 
 
-def records_config(config):
-    return {key: config["data"][key] for key in ("source", "release", "generator")}
-
-
 # Job-scoped configuration: a job gets only the keys it reads, so a change
 # elsewhere (a new scoring setting, say) does not rerun it through its params.
-def provenance_keys(config):
-    """What a provenance stamp's data-source label reads (coralplan.report.provenance)."""
-    data = config["data"]
-    return {
-        "data": {"source": data["source"], "release": data["release"]},
-        "hardware": {"logs_dir": (config.get("hardware") or {}).get("logs_dir")},
-    }
-
-
-def scoring_with(config, *settings):
-    """config['scoring'] holding only the named settings (default: the main one)."""
-    scoring = config["scoring"]
-    names = settings or (scoring["main_setting"],)
-    return {
-        **{k: v for k, v in scoring.items() if k != "settings"},
-        "settings": {name: scoring["settings"][name] for name in names},
-    }
-
-
 def scoring_job_json(config, *settings):
+    """A scoring job's config: the named settings (default: the main one) and what
+    its provenance stamp reads."""
     return json.dumps(
         {
             "threads_per_job": THREADS,

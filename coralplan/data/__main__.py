@@ -8,7 +8,7 @@ import logging
 import sys
 from pathlib import Path
 
-from coralplan import vocab
+from coralplan import layout, vocab
 from coralplan.data import dhash, records, splits
 from coralplan.io import read_parquet, write_parquet, write_text
 from coralplan.report.provenance import provenance
@@ -46,7 +46,7 @@ def cmd_splits(args: argparse.Namespace) -> None:
     summary = splits.split_summary(parts)
     log.info("split summary:\n%s", summary.to_string())
     for name, frame in parts.items():
-        write_parquet(out_dir / "splits" / f"{name}.parquet", frame)
+        write_parquet(layout.split_file(name, out_dir / "splits"), frame)
     write_text(out_dir / "excluded_wild.csv", excluded.to_csv(index=False))
     write_table(out_dir / "split_report", _split_table(summary), provenance({"data": cfg}))
 
@@ -73,7 +73,7 @@ def cmd_dhash(args: argparse.Namespace) -> None:
     cfg = json.loads(args.config_json)
     data_root = Path(args.data_root)
     out_dir = Path(args.out_dir)
-    frames = [read_parquet(Path(args.splits_dir) / f"{name}.parquet") for name in splits.SPLITS]
+    frames = [read_parquet(layout.split_file(name, args.splits_dir)) for name in splits.SPLITS]
     rows = []
     for frame in frames:
         for rid, image, split in zip(

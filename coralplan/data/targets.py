@@ -5,8 +5,20 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-DATA_DIR = "results/data"
-SPLIT_NAMES = ("train", "val", "test", "wild", "physical")
+from coralplan.layout import DATA_DIR
+
+# What each data job reads of the config's data section (its params, and what its
+# provenance stamp hashes): a new split seed does not regenerate the records.
+JOB_KEYS = {
+    "records": ("source", "release", "generator"),
+    "splits": ("source", "release", "split"),
+    "dhash": ("source", "release", "dhash"),
+}
+
+
+def job_config(config: Mapping[str, Any], job: str) -> dict[str, Any]:
+    """The keys of config['data'] that the data job `job` reads."""
+    return {key: config["data"][key] for key in JOB_KEYS[job]}
 
 
 def final_targets(config: Mapping[str, Any]) -> list[str]:

@@ -78,12 +78,11 @@ def cmd_frames(args: argparse.Namespace) -> None:
 
 
 def cmd_plans(args: argparse.Namespace) -> None:
-    from coralplan.hardware import targets, twin
+    from coralplan.hardware import twin
 
     cfg = json.loads(args.config_json)
-    dirs = targets.planner_dirs(cfg)
     plans = twin.plan_all(
-        cfg, Path(args.frames_dir), Path(args.out), Path(dirs["base"]), Path(dirs["adapters"])
+        cfg, Path(args.frames_dir), Path(args.out), Path(args.base_dir), Path(args.adapters_dir)
     )
     log.info("%d plans, %d executable", len(plans), int(plans["executable"].sum()))
 
@@ -117,7 +116,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--threads", type=int, default=1)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("manifest", help="write the 36-pair manifest")
-    p.add_argument("--config-json", required=True, help="the resolved config")
+    p.add_argument("--config-json", required=True, help="what the job reads (targets.job_config)")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_manifest)
     p = sub.add_parser("merge", help="merge one log folder into an episode log")
@@ -149,6 +148,8 @@ def main(argv: list[str] | None = None) -> None:
     p = sub.add_parser("plans", help="one batched planner run over the initial frames")
     p.add_argument("--config-json", required=True)
     p.add_argument("--frames-dir", required=True)
+    p.add_argument("--base-dir", required=True, help="the planner's base model folder")
+    p.add_argument("--adapters-dir", required=True, help="where its adapter or plan lies")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_plans)
     p = sub.add_parser(

@@ -13,11 +13,12 @@ from typing import Any
 
 import pandas as pd
 
+from coralplan import layout
 from coralplan.hardware import logformat, pairs
-
-HW_DIR = "results/hardware"
-TABLES = "results/tables"
-TWIN_LOGS = f"{HW_DIR}/logs"
+from coralplan.layout import HW_DIR, TABLES_DIR, TWIN_LOGS_DIR
+from coralplan.planner import targets as pt
+from coralplan.sim import targets as st
+from coralplan.workflow import provenance_keys, scoring_with
 
 
 def uses_real_logs(config: Mapping[str, Any]) -> bool:
@@ -51,7 +52,7 @@ def sim_episode_ids(config: Mapping[str, Any]) -> list[str]:
 
 
 def log_folder(config: Mapping[str, Any], hw_id: str) -> str:
-    root = config["hardware"]["logs_dir"] if uses_real_logs(config) else TWIN_LOGS
+    root = config["hardware"]["logs_dir"] if uses_real_logs(config) else TWIN_LOGS_DIR
     return str(Path(root) / hw_id)
 
 
@@ -74,7 +75,7 @@ def frame_paths(config: Mapping[str, Any]) -> list[str]:
     """Initial frames the plans job reads (twin episodes only without real logs)."""
     m = pair_manifest(config)
     ids = list(m["sim_episode_id"]) + ([] if uses_real_logs(config) else list(m["hw_episode_id"]))
-    return [f"{HW_DIR}/frames/{e}.png" for e in ids]
+    return [layout.hw_frame(e) for e in ids]
 
 
 def real_log_folders(config: Mapping[str, Any]) -> list[str]:
@@ -86,20 +87,20 @@ def real_log_folders(config: Mapping[str, Any]) -> list[str]:
 
 def episode_paths(config: Mapping[str, Any]) -> dict[str, list[str]]:
     return {
-        "hw": [f"{HW_DIR}/episodes/{e}.parquet" for e in hw_episode_ids(config)],
-        "sim": [f"{HW_DIR}/sim/episodes/{e}.parquet" for e in sim_episode_ids(config)],
-        "merge": [f"{HW_DIR}/merge/{e}.json" for e in hw_episode_ids(config)],
+        "hw": [layout.hw_episode_log(e) for e in hw_episode_ids(config)],
+        "sim": [layout.hw_sim_episode_log(e) for e in sim_episode_ids(config)],
+        "merge": [layout.hw_merge_report(e) for e in hw_episode_ids(config)],
     }
 
 
 def final_targets(config: Mapping[str, Any]) -> list[str]:
-    if "hardware" not in config or not config["hardware"].get("enabled", True):
+    if not enabled(config):
         return []
     return [
-        *(f"{TABLES}/paired.{ext}" for ext in ("tex", "md", "csv")),
-        f"{TABLES}/paired_agreement.md",
-        f"{TABLES}/paired_agreement.csv",
-        f"{TABLES}/paired_kc.csv",
+        *(f"{TABLES_DIR}/paired.{ext}" for ext in ("tex", "md", "csv")),
+        f"{TABLES_DIR}/paired_agreement.md",
+        f"{TABLES_DIR}/paired_agreement.csv",
+        f"{TABLES_DIR}/paired_kc.csv",
         f"{HW_DIR}/merge_report.md",
         f"{HW_DIR}/merge_report.csv",
     ]
@@ -131,18 +132,59 @@ def planner_spec(config: Mapping[str, Any]) -> dict[str, Any]:
 
 def planner_files(config: Mapping[str, Any]) -> list[str]:
     """Files the planner of `planner_spec` loads (so its jobs wait for training)."""
-    from coralplan.planner import targets as pt
-
-    spec = planner_spec(config)
-    if spec["kind"] == "adapter":
-        adapter = f"{pt.ADAPTERS_DIR}/{spec['setting']}/seed{int(spec['seed'])}"
-        return [pt.base_dir(config), f"{adapter}/adapter_model.safetensors"]
-    if spec["kind"] == "majority":
-        return [f"{pt.ADAPTERS_DIR}/majority/plan.json"]
-    return []
+    return pt.model_files(config, planner_spec(config))
 
 
-def planner_dirs(config: Mapping[str, Any]) -> dict[str, str]:
-    from coralplan.planner import targets as pt
+# hardware keys each job reads. The pair manifest (logs_dir, pairs) is rebuilt
+# from the config by every job that looks a pair up; `planner` names the in-loop
+# planner, whose sim.planners entry alone the job gets.
+MANIFEST_KEYS = ("logs_dir", "pairs")
+JOB_HARDWARE_KEYS = {
+    "manifest": MANIFEST_KEYS,
+    "frames": (*MANIFEST_KEYS, "turbidity", "lighting", "sync", "bag", "twin"),
+    "plans": ("planner",),
+    "emulate": (*MANIFEST_KEYS, "turbidity", "lighting", "bag", "twin", "planner"),
+    "simulate": (*MANIFEST_KEYS, "turbidity", "lighting", "sync", "bag", "planner"),
+    "merge": ("sync", "bag"),
+    "merge_report": (),
+    "paired": (),
+}
 
-    return {"base": pt.base_dir(config), "adapters": pt.ADAPTERS_DIR}
+
+def job_config(config: Mapping[str, Any], job: str) -> dict[str, Any]:
+    """What the hardware job `job` reads of the config: its params, and what its
+    provenance stamp hashes. A new training seed, scoring setting or report option
+    reruns no hardware job; a twin parameter reruns the jobs that draw the twin and,
+    through their outputs, those downstream."""
+    hw, sim = config["hardware"], config["sim"]
+    if job in ("merge_report", "paired"):
+        out = provenance_keys(config)
+        if job == "paired":
+            out["scoring"] = scoring_with(config)  # Table IV: the main setting
+        return out
+    out: dict[str, Any] = {"hardware": {k: hw.get(k) for k in JOB_HARDWARE_KEYS[job]}}
+    if job == "manifest":
+        # pairs.layout_id and the operator phrasings of each pair's task text.
+        out["sim"] = {"layout": {"id": sim["layout"]["id"]}, "task_texts": sim["task_texts"]}
+    elif job == "merge":
+        # The simulator's frame rules, the same on both platforms (twin.merge_settings).
+        out["sim"] = {
+            "episode": {"transient_s": sim["episode"]["transient_s"]},
+            "camera": {"ref_supersample": sim["camera"]["ref_supersample"]},
+        }
+    elif job != "plans":
+        out["sim"] = st.episode_config(config)
+    if job in ("plans", "emulate", "simulate"):
+        spec = planner_spec(config)
+        out.setdefault("sim", {})["planners"] = [spec]
+        out["hardware"]["planner"] = spec["name"]
+    if job == "plans":
+        # Decoded as the offline predictions are (planner.targets.inference_options);
+        # torch's threads are pinned once it is imported.
+        out["planner"] = {k: config["planner"][k] for k in ("constrained", "compute", "inference")}
+        out["threads_per_job"] = config["threads_per_job"]
+    return out
+
+
+def enabled(config: Mapping[str, Any]) -> bool:
+    return bool((config.get("hardware") or {}).get("enabled", True))

@@ -8,6 +8,9 @@ import logging
 import sys
 from pathlib import Path
 
+from coralplan import layout
+from coralplan.planner.targets import adapter_name, shuffle_name
+
 log = logging.getLogger("coralplan.planner")
 
 
@@ -103,7 +106,7 @@ def cmd_predict(args) -> None:
     from coralplan.planner.predict import parsed_table, run_planner
 
     infer = json.loads(args.infer_json)
-    spec = {"name": f"{args.setting}-seed{args.seed}", "kind": "adapter"}
+    spec = {"name": adapter_name(args.setting, args.seed), "kind": "adapter"}
     spec.update(setting=args.setting, seed=args.seed)
     planner = api.load_planner(
         spec,
@@ -112,12 +115,11 @@ def cmd_predict(args) -> None:
         **infer,
     )
     use_image = setting_uses_image(args.setting)
-    root = Path(args.out_root)
     meta = {"planner": {"setting": args.setting, "seed": args.seed, **infer}}
     for split in args.splits:
-        frame = scorable(read_split(Path(args.splits_dir) / f"{split}.parquet"))
+        frame = scorable(read_split(layout.split_file(split, args.splits_dir)))
         texts = run_planner(planner, frame, args.data_root, use_image)
-        out = root / "predictions" / spec["name"] / f"{split}.parquet"
+        out = layout.prediction_file(spec["name"], split, args.out_root)
         write_parquet(out, parsed_table(frame["record_id"], texts), metadata=meta)
         if args.setting == "full":
             for s in args.shuffle_seeds:
@@ -126,10 +128,10 @@ def cmd_predict(args) -> None:
                 texts = run_planner(planner, shuffled, args.data_root, True)
                 table = parsed_table(shuffled["record_id"], texts)
                 table.insert(1, "image_record", shuffled["image_record"].to_numpy())
-                name = f"{spec['name']}-shuffle{s}"
-                write_parquet(root / "predictions" / name / f"{split}.parquet", table, meta)
+                name = shuffle_name(args.seed, s)
+                write_parquet(layout.prediction_file(name, split, args.out_root), table, meta)
     if args.counterfactual_split:
-        frame = scorable(read_split(Path(args.splits_dir) / f"{args.counterfactual_split}.parquet"))
+        frame = scorable(read_split(layout.split_file(args.counterfactual_split, args.splits_dir)))
         pairs = counterfactual_pairs(frame, args.counterfactual_seed)
         texts = run_planner(planner, pairs, args.data_root, use_image)
         table = parsed_table(pairs["record_id"], texts)
@@ -137,7 +139,7 @@ def cmd_predict(args) -> None:
             table[col] = pairs[col].to_numpy()
         table["image_primitive"] = pairs["image_primitive"].to_numpy()
         table["instruction_primitive"] = pairs["instruction_primitive"].to_numpy()
-        out = root / "counterfactual" / f"{spec['name']}.parquet"
+        out = layout.counterfactual_file(spec["name"], args.out_root)
         write_parquet(out, table, metadata=meta)
 
 
@@ -153,9 +155,9 @@ def cmd_predict_rules(args) -> None:
 
     planner = api.load_planner({"name": args.kind, "kind": args.kind}, None, args.adapters_dir)
     for split in args.splits:
-        frame = scorable(read_split(Path(args.splits_dir) / f"{split}.parquet"))
+        frame = scorable(read_split(layout.split_file(split, args.splits_dir)))
         texts = planner.predict([None] * len(frame), list(frame["instruction"]))
-        out = Path(args.out_root) / "predictions" / args.kind / f"{split}.parquet"
+        out = layout.prediction_file(args.kind, split, args.out_root)
         write_parquet(
             out, parsed_table(frame["record_id"], texts), {"planner": {"kind": args.kind}}
         )

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from coralplan import layout
 from coralplan.planner import controls
 
 DEFAULT_BATCH_SIZE = 32
@@ -27,11 +28,11 @@ DEFAULT_MAX_NEW_TOKENS = 64
 
 
 def adapter_dir(adapters_dir: str | Path, setting: str, seed: int) -> Path:
-    return Path(adapters_dir) / setting / f"seed{int(seed)}"
+    return Path(layout.adapter_dir(setting, int(seed), adapters_dir))
 
 
 def majority_path(adapters_dir: str | Path) -> Path:
-    return Path(adapters_dir) / "majority" / "plan.json"
+    return Path(layout.majority_plan(adapters_dir))
 
 
 class Planner:

@@ -23,13 +23,12 @@ linear probe        logistic regression (scikit-learn, fixed seed) on the frozen
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from coralplan import vocab
+from coralplan import layout, vocab
 from coralplan.data import grammar
 
 PROBE_TARGETS = ("health", "primitive")
@@ -236,7 +235,7 @@ def write_diagnostics(
 
     scores = read_parquet(scores_path)
     splits = config["planner"]["eval_splits"]
-    refs = {s: scorable(read_split(Path(splits_dir) / f"{s}.parquet")) for s in splits}
+    refs = {s: scorable(read_split(layout.split_file(s, splits_dir))) for s in splits}
     ceilings = {
         name: {s: exact_ceiling(refs[s], with_cues) for s in splits}
         for name, with_cues in (("no cues", False), ("with cues", True))
@@ -246,8 +245,8 @@ def write_diagnostics(
     bases = {"pretrained" if tiny_seed is not None else "given": base}
     if tiny_seed is not None:
         bases = {"random-init": M.random_init_like(base_dir, tiny_seed).to(device), **bases}
-    train = scorable(read_split(Path(splits_dir) / "train.parquet"))
-    test = scorable(read_split(Path(splits_dir) / "test.parquet"))
+    train = scorable(read_split(layout.split_file("train", splits_dir)))
+    test = scorable(read_split(layout.split_file("test", splits_dir)))
     probes = linear_probes(bases, processor, train, test, data_root)
     table = diagnostics_table(slot_accuracy(scores), ceilings, probes)
     write_table(stem, table, provenance(config))

@@ -8,6 +8,7 @@ from typing import Any
 
 import pandas as pd
 
+from coralplan import layout
 from coralplan.io import read_parquet, write_parquet
 from coralplan.planner import targets
 from coralplan.planner.data import read_split, scorable
@@ -36,10 +37,10 @@ ADAPTED = {"instruction_only", "image_only", "shuffled", "full"}
 def score_all(config: dict[str, Any], splits_dir, out_root, out) -> pd.DataFrame:
     rows = []
     splits = config["planner"]["eval_splits"]
-    refs = {s: scorable(read_split(Path(splits_dir) / f"{s}.parquet")) for s in splits}
+    refs = {s: scorable(read_split(layout.split_file(s, splits_dir))) for s in splits}
     for model in targets.models(config):
         for split in splits:
-            path = Path(out_root) / "predictions" / model["model"] / f"{split}.parquet"
+            path = Path(layout.prediction_file(model["model"], split, out_root))
             if not path.exists():
                 raise FileNotFoundError(f"missing prediction file {path}")
             metrics = plan_metrics(refs[split], read_parquet(path))

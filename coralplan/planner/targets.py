@@ -5,22 +5,30 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-PLANNER_DIR = "results/planner"
-TABLES_DIR = "results/tables"
-TINY_BASE_DIR = f"{PLANNER_DIR}/base"
-PRETRAIN_DIR = f"{PLANNER_DIR}/pretrain"
+from coralplan import layout
+from coralplan.workflow import provenance_keys
+
 # planner.pretrain keys that decide the corpus (rendering, text) and the training.
 PRETRAIN_DATA_KEYS = ("seed", "images", "texts", "pool_share")
 PRETRAIN_TRAIN_KEYS = ("seed", "epochs", "lr", "batch_size", "log_every")
-ADAPTERS_DIR = f"{PLANNER_DIR}/adapters"
-SPLITS_DIR = "results/data/splits"
 RULE_MODELS = ("majority", "keyword")
 
 
 def base_dir(config: Mapping[str, Any]) -> str:
     """The base model folder: built by planner_base (tiny) or a local 7B folder."""
     base = config["planner"]["base"]
-    return TINY_BASE_DIR if base == "tiny" else str(base)
+    return layout.TINY_BASE_DIR if base == "tiny" else str(base)
+
+
+def model_files(config: Mapping[str, Any], spec: Mapping[str, Any]) -> list[str]:
+    """What the planner of one `sim.planners` entry loads (so its jobs wait for training):
+    the base and the adapter, the majority plan, or nothing (keyword rules, reference)."""
+    if spec["kind"] == "adapter":
+        adapter = layout.adapter_dir(spec["setting"], int(spec["seed"]))
+        return [base_dir(config), f"{adapter}/adapter_model.safetensors"]
+    if spec["kind"] == "majority":
+        return [layout.majority_plan()]
+    return []
 
 
 def pretrain_data_config(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -34,7 +42,7 @@ def pretrain_data_config(config: Mapping[str, Any]) -> dict[str, Any]:
 
 def pretrain_corpus_files(config: Mapping[str, Any]) -> list[str]:
     """The pretraining corpus, when there is one (tiny base only)."""
-    return [f"{PRETRAIN_DIR}/corpus.parquet"] if config["planner"]["base"] == "tiny" else []
+    return [f"{layout.PRETRAIN_DIR}/corpus.parquet"] if config["planner"]["base"] == "tiny" else []
 
 
 def pretrain_train_config(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -46,7 +54,7 @@ def data_root(config: Mapping[str, Any]) -> str:
     data = config.get("data", {})
     if data.get("source") == "release":
         return str(data["release"]["root"])
-    return "results/data"
+    return layout.DATA_DIR
 
 
 def inference_options(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -60,12 +68,36 @@ def inference_options(config: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def adapter_name(setting: str, seed: int) -> str:
-    return f"{setting}-seed{int(seed)}"
+def adapter_name(setting: str, seed: int | str) -> str:
+    """A trained model's name (a string seed may be a wildcard, "{seed}")."""
+    return f"{setting}-seed{seed}"
 
 
-def shuffle_name(seed: int, shuffle_seed: int) -> str:
+def shuffle_name(seed: int | str, shuffle_seed: int) -> str:
     return f"{adapter_name('full', seed)}-shuffle{int(shuffle_seed)}"
+
+
+def full_model_names(seed: int | str, shuffle_seeds) -> list[str]:
+    """What one `full` adapter's predict job writes: itself, then its image shuffles."""
+    return [adapter_name("full", seed), *(shuffle_name(seed, s) for s in shuffle_seeds)]
+
+
+# planner keys each table job reads (with the data source its provenance stamp names).
+JOB_KEYS = {
+    "score": ("eval_splits", "settings", "seeds", "shuffle_seeds"),
+    "table": ("eval_splits", "seeds"),
+    "counterfactual": (),
+    "diagnostics": ("eval_splits", "compute"),
+}
+
+
+def job_config(config: Mapping[str, Any], job: str) -> dict[str, Any]:
+    """What the planner table job `job` reads of the config: its params, and what its
+    provenance stamp hashes (a change elsewhere does not rerun it)."""
+    return {
+        "planner": {key: config["planner"][key] for key in JOB_KEYS[job]},
+        **provenance_keys(config, hardware=False),
+    }
 
 
 def models(config: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -97,26 +129,13 @@ def models(config: Mapping[str, Any]) -> list[dict[str, Any]]:
 
 def prediction_files(config: Mapping[str, Any]) -> list[str]:
     splits = config["planner"]["eval_splits"]
-    return [
-        f"{PLANNER_DIR}/predictions/{m['model']}/{s}.parquet"
-        for m in models(config)
-        for s in splits
-    ]
-
-
-def adapter_prediction_files(config: Mapping[str, Any], setting: str, seed: int) -> list[str]:
-    """What one planner_predict job writes (its splits, and for `full` the shuffles)."""
-    splits = config["planner"]["eval_splits"]
-    names = [adapter_name(setting, seed)]
-    if setting == "full":
-        names += [shuffle_name(seed, s) for s in config["planner"]["shuffle_seeds"]]
-    return [f"{PLANNER_DIR}/predictions/{n}/{s}.parquet" for n in names for s in splits]
+    return [layout.prediction_file(m["model"], s) for m in models(config) for s in splits]
 
 
 def counterfactual_files(config: Mapping[str, Any]) -> list[str]:
     cfg = config["planner"]
     return [
-        f"{PLANNER_DIR}/counterfactual/{adapter_name(st, sd)}.parquet"
+        layout.counterfactual_file(adapter_name(st, sd))
         for st in cfg["settings"]
         for sd in cfg["seeds"]
     ]
@@ -124,7 +143,7 @@ def counterfactual_files(config: Mapping[str, Any]) -> list[str]:
 
 def final_targets(config: Mapping[str, Any]) -> list[str]:
     return [
-        f"{TABLES_DIR}/{t}.{ext}"
+        f"{layout.TABLES_DIR}/{t}.{ext}"
         for t in ("planning", "counterfactual", "planner_diagnostics")
         for ext in ("tex", "md", "csv")
     ]

@@ -40,6 +40,27 @@ class Unavailable(LookupError):
     """An input a measure needs is not part of this run (the message says which)."""
 
 
+# What the comparison reads of the config, besides the published `config` measures
+# (the thresholds and recipe it ran on) and what its provenance stamp reads.
+CONFIG_KEYS = (
+    ("scoring", "main_setting"),
+    ("scoring", "settings"),
+    ("report", "pair_key"),
+    ("data", "dhash", "near_duplicate_max_distance"),
+)
+
+
+def config_keys(published_path: str | Path | None = None) -> list[tuple[str, ...]]:
+    """Every config key path the comparison reads: its own and the published file's
+    `config` measures (so the rule hands the job exactly those)."""
+    measured = [
+        tuple(entry["measure"]["key"])
+        for entry in load_published(published_path)["numbers"].values()
+        if (entry.get("measure") or {}).get("source") == "config"
+    ]
+    return [*CONFIG_KEYS, *measured]
+
+
 @dataclass
 class Inputs:
     """The stage outputs a comparison reads (any of them may be absent)."""

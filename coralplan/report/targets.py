@@ -1,24 +1,23 @@
-"""Targets and input paths of the report stage (figures and the paper comparison).
+"""Targets, inputs and job configs of the report stage (figures and the paper comparison).
 
 The report reads the other stages' outputs at their contract paths
-(docs/contracts.md). A stage's outputs are wired in once the stage has landed
-(its `coralplan.<stage>.targets` module exists), its config section is present
-and `report.stages` names it; until then its numbers are listed as "not
-available" in the comparison and its figures are not built.
+(docs/contracts.md). A stage's outputs are read when `report.stages` names it
+and its config section is present and enabled; otherwise its numbers are listed
+as "not available" in the comparison and its figures are not built.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import shlex
 from collections.abc import Mapping
 from typing import Any
 
-FIG_DIR = "results/figures"
-COMPARE_STEM = "results/compare_to_paper"
-DATA_DIR = "results/data"
-PLANNER_SCORES = "results/planner/scores.parquet"
-SPLIT_NAMES = ("train", "val", "test", "wild", "physical")
+from coralplan import layout
+from coralplan.layout import COMPARE_STEM, FIG_DIR, PLANNER_SCORES, SPLIT_NAMES
+from coralplan.report import compare
+from coralplan.sim import targets as sim_targets
+from coralplan.workflow import PROVENANCE_KEYS, config_subset
+
 FIGURES = {
     # figure name -> stages whose outputs it needs
     "orbit_sweep": ("sim",),
@@ -28,10 +27,22 @@ FIGURES = {
     "completion_by_condition": ("sim",),
     "confusion_seed42": ("planner", "data"),
 }
-
-
-def stage_landed(stage: str) -> bool:
-    return importlib.util.find_spec(f"coralplan.{stage}.targets") is not None
+# Config key paths each figure command reads, besides report.dpi and what the
+# provenance stamp reads: a new dpi reruns the figures only, a new scoring
+# setting only the figures that show settings.
+FIGURE_KEYS = {
+    "orbit_sweep": (("scoring", "orbit_min_span_deg"), ("report", "orbit_sweep")),
+    "trajectories": (
+        ("report", "trajectories", "episode_ids"),
+        ("sim", "pool", "length_m"),
+        ("sim", "pool", "width_m"),
+        ("sim", "layout", "targets"),
+    ),
+    "kc_panel": (),
+    "sensitivity": (("scoring", "settings"),),
+    "completion_by_condition": (),
+    "confusion_seed42": (("report", "confusion"),),
+}
 
 
 def enabled(config: Mapping[str, Any], stage: str) -> bool:
@@ -39,29 +50,54 @@ def enabled(config: Mapping[str, Any], stage: str) -> bool:
     section = config.get(stage)
     if stage not in config["report"]["stages"] or not isinstance(section, Mapping):
         return False
-    if section.get("enabled") is False:
-        return False
-    return stage_landed(stage)
+    return section.get("enabled") is not False
+
+
+def job_config(config: Mapping[str, Any], job: str) -> dict[str, Any]:
+    """What one report job reads of the config (`compare` or a figure name): its
+    params, and what its provenance stamp hashes."""
+    if job == "compare":
+        keys = compare.config_keys()
+    else:
+        keys = [("report", "dpi"), *FIGURE_KEYS[job]]
+    return config_subset(dict(config), [*keys, *PROVENANCE_KEYS])
+
+
+def figure_inputs(config: Mapping[str, Any], name: str) -> dict[str, Any]:
+    """Named inputs of one figure's rule. A figure whose stages this run leaves out
+    cannot be built, even by naming its file."""
+    off = [s for s in FIGURES[name] if not enabled(config, s)]
+    if off:
+        raise ValueError(
+            f"figure {name} reads the outputs of {', '.join(off)}, which report.stages "
+            "or the stage's own config leaves out of this run"
+        )
+    main = config["scoring"]["main_setting"]
+    if name == "orbit_sweep":
+        return {"scores": factorial_scores(config, main), "episodes": episode_logs(config)}
+    if name == "trajectories":
+        return trajectory_inputs(config)
+    if name == "sensitivity":
+        return {"scores": [factorial_scores(config, s) for s in settings(config)]}
+    if name == "completion_by_condition":
+        return {"scores": factorial_scores(config, main)}
+    if name == "kc_panel":
+        return {"paired": config["report"]["paired_scores"]}
+    return confusion_files(config)
 
 
 def sim_planner(config: Mapping[str, Any]) -> str:
     """The planner whose factorial episodes are read: report.sim_planner or the sim default."""
-    from coralplan.sim import targets as sim_targets
-
     return config["report"]["sim_planner"] or sim_targets.default_planner(config)
 
 
 def factorial_scores(config: Mapping[str, Any], setting: str) -> str:
-    from coralplan.sim import targets as sim_targets
-
     return sim_targets.score_file(config, sim_planner(config), setting)
 
 
 def episode_logs(config: Mapping[str, Any]) -> list[str]:
     """Every frozen episode log of the report's planner: the orbit-sweep figure picks one
     of them from the scores at run time, so all are its inputs."""
-    from coralplan.sim import targets as sim_targets
-
     return sim_targets.episode_logs(config, sim_planner(config))
 
 
@@ -69,8 +105,6 @@ def trajectories_planner(config: Mapping[str, Any]) -> str:
     """The cohort the trajectories figure draws: report.trajectories.planner; if null,
     the executor-only cohort (first planner of kind reference: every primitive is
     executed), else the report's planner."""
-    from coralplan.sim import targets as sim_targets
-
     chosen = config["report"]["trajectories"]["planner"]
     if chosen is not None:
         sim_targets.planner_spec(config, chosen)  # names a sim planner, or a clear error
@@ -82,8 +116,6 @@ def trajectories_planner(config: Mapping[str, Any]) -> str:
 
 
 def trajectory_inputs(config: Mapping[str, Any]) -> dict[str, Any]:
-    from coralplan.sim import targets as sim_targets
-
     planner = trajectories_planner(config)
     return {
         "scores": sim_targets.score_file(config, planner, config["scoring"]["main_setting"]),
@@ -98,22 +130,16 @@ def settings(config: Mapping[str, Any]) -> list[str]:
 def confusion_files(config: Mapping[str, Any]) -> dict[str, list[str]]:
     cfg = config["report"]["confusion"]
     return {
-        "predictions": [
-            f"results/planner/predictions/{cfg['model']}/{s}.parquet" for s in cfg["splits"]
-        ],
-        "references": [f"{DATA_DIR}/splits/{s}.parquet" for s in cfg["splits"]],
+        "predictions": [layout.prediction_file(cfg["model"], s) for s in cfg["splits"]],
+        "references": [layout.split_file(s) for s in cfg["splits"]],
     }
 
 
 def compare_inputs(config: Mapping[str, Any]) -> dict[str, list[str]]:
-    """Named input lists of the comparison rule (empty lists for stages not wired)."""
+    """Named input lists of the comparison rule (empty lists for stages not read)."""
     out: dict[str, list[str]] = {"published": ["resources/paper/published.yaml"]}
     out["data"] = (
-        [
-            f"{DATA_DIR}/records.parquet",
-            f"{DATA_DIR}/dhash.parquet",
-            *(f"{DATA_DIR}/splits/{s}.parquet" for s in SPLIT_NAMES),
-        ]
+        [layout.RECORDS, layout.DHASH, *(layout.split_file(s) for s in SPLIT_NAMES)]
         if enabled(config, "data")
         else []
     )
@@ -129,11 +155,8 @@ def compare_args(config: Mapping[str, Any]) -> str:
     """Command-line arguments naming the same files as `compare_inputs`."""
     args = []
     if enabled(config, "data"):
-        args += [
-            "--records", f"{DATA_DIR}/records.parquet",
-            "--dhash", f"{DATA_DIR}/dhash.parquet",
-            "--splits-dir", f"{DATA_DIR}/splits",
-        ]  # fmt: skip
+        args += ["--records", layout.RECORDS, "--dhash", layout.DHASH]
+        args += ["--splits-dir", layout.SPLITS_DIR]
     if enabled(config, "planner"):
         args += ["--planner", PLANNER_SCORES]
     if enabled(config, "sim"):

@@ -15,17 +15,26 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from coralplan.sim.manifest import episode_ids
+from coralplan import layout
+from coralplan.layout import SCORING_DIR, TABLES_DIR
+from coralplan.planner import targets as pt
+from coralplan.sim.manifest import episode_id, episode_ids
 
-SIM_DIR = "results/sim"
-SCORING_DIR = "results/scoring"
-TABLES_DIR = "results/tables"
-SCENE = f"{SIM_DIR}/scene.xml"
-MANIFEST = f"{SIM_DIR}/manifest.parquet"
-FRAMES_DIR = f"{SIM_DIR}/frames"
-
+SCENE = layout.SIM_SCENE
+MANIFEST = layout.SIM_MANIFEST
+FRAMES_DIR = layout.SIM_FRAMES_DIR
+# sim keys an episode does not read: a planner's spec reaches only its own jobs,
+# the rescoring grids only Table III.
+NOT_EPISODE_KEYS = ("planners", "sensitivity")
 
 RESERVED_NAME = "margins"
+
+
+def episode_config(config: Mapping[str, Any]) -> dict[str, Any]:
+    """What the pool, the vehicle and an episode read of config['sim'] (the sim and
+    hardware jobs that build or run the pool get this), so adding a planner or a grid
+    value reruns no existing episode."""
+    return {k: v for k, v in config["sim"].items() if k not in NOT_EPISODE_KEYS}
 
 
 def planners(config: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -70,33 +79,23 @@ def frames(config: Mapping[str, Any]) -> list[str]:
     return [f"{FRAMES_DIR}/{e}.png" for e in episode_ids(config["sim"])]
 
 
-def plans_file(planner: str) -> str:
-    return f"{SIM_DIR}/{planner}/plans.parquet"
-
-
 def episode_logs(config: Mapping[str, Any], planner: str) -> list[str]:
-    return [f"{SIM_DIR}/{planner}/episodes/{e}.parquet" for e in episode_ids(config["sim"])]
+    return [layout.sim_episode_log(planner, e) for e in episode_ids(config["sim"])]
 
 
 def batch_outputs(config: Mapping[str, Any]) -> list[str]:
     """Output patterns of one episode batch job: every turbidity x lighting episode of
     one planner, target and reference primitive (wildcards planner, target, primitive),
     at the per-episode paths of `episode_logs`."""
-    from coralplan.sim.manifest import episode_id
-
     sim = config["sim"]
     return [
-        f"{SIM_DIR}/{{planner}}/episodes/"
-        + episode_id("{target}", turb, light, "{primitive}")
-        + ".parquet"
+        layout.sim_episode_log("{planner}", episode_id("{target}", turb, light, "{primitive}"))
         for turb in sim["turbidity"]
         for light in sim["lighting"]
     ]
 
 
 def batch_episode_ids(config: Mapping[str, Any], target: str, primitive: str) -> list[str]:
-    from coralplan.sim.manifest import episode_id
-
     sim = config["sim"]
     return [
         episode_id(target, t, lt, primitive) for t in sim["turbidity"] for lt in sim["lighting"]
@@ -109,21 +108,11 @@ def cohort_logs(config: Mapping[str, Any], name: str) -> list[str]:
 
 def planner_model_inputs(config: Mapping[str, Any], planner: str) -> list[str]:
     """Files the planner needs before it can predict (none for keyword rules)."""
-    from coralplan.planner import targets as pt
-
-    spec = planner_spec(config, planner)
-    if spec["kind"] == "adapter":
-        adapter = (
-            f"{pt.ADAPTERS_DIR}/{spec['setting']}/seed{spec['seed']}/adapter_model.safetensors"
-        )
-        return [pt.base_dir(config), adapter]
-    if spec["kind"] == "majority":
-        return [f"{pt.ADAPTERS_DIR}/majority/plan.json"]
-    return []
+    return pt.model_files(config, planner_spec(config, planner))
 
 
 def score_file(config: Mapping[str, Any], planner: str, setting: str) -> str:
-    return f"{SCORING_DIR}/{cohort(config, planner)}/{setting}.parquet"
+    return layout.score_file(cohort(config, planner), setting)
 
 
 def settings(config: Mapping[str, Any]) -> list[str]:

@@ -1,12 +1,14 @@
 # CoralVLM data stage: records (procedural generator or a release), wild
 # screening, the balanced stratified split and the dHash near-duplicate check.
+from coralplan import layout as L
+from coralplan.data import targets as DT
 from coralplan.planner.targets import pretrain_corpus_files
 
 
 rule data_records:
     output:
-        records="results/data/records.parquet",
-        images=directory("results/data/images"),
+        records=L.RECORDS,
+        images=directory(f"{L.DATA_DIR}/images"),
     log:
         "results/logs/data/records.log",
     conda:
@@ -17,17 +19,18 @@ rule data_records:
         runtime=15,
     params:
         # Only what the records depend on: a new split seed does not regenerate them.
-        cfg=json.dumps(records_config(config), sort_keys=True),
+        cfg=json.dumps(DT.job_config(config, "records"), sort_keys=True),
+        out_dir=lambda wc, output: os.path.dirname(output.records),
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.data --threads {threads} records"
-        " --config-json {params.cfg:q} --out-dir results/data > {log} 2>&1"
+        " --config-json {params.cfg:q} --out-dir {params.out_dir} > {log} 2>&1"
 
 
 rule data_splits:
     input:
-        records="results/data/records.parquet",
+        records=L.RECORDS,
     output:
-        splits=expand("results/data/splits/{split}.parquet", split=SPLIT_NAMES),
+        splits=[L.split_file(s) for s in L.SPLIT_NAMES],
         excluded="results/data/excluded_wild.csv",
         md="results/data/split_report.md",
         csv=report(
@@ -45,22 +48,21 @@ rule data_splits:
         mem_mb=1000,
         runtime=5,
     params:
-        cfg=json.dumps(config["data"], sort_keys=True),
+        cfg=json.dumps(DT.job_config(config, "splits"), sort_keys=True),
+        out_dir=lambda wc, output: os.path.dirname(output.md),
     shell:
         "python -m coralplan.data splits --records {input.records}"
-        " --config-json {params.cfg:q} --out-dir results/data > {log} 2>&1"
+        " --config-json {params.cfg:q} --out-dir {params.out_dir} > {log} 2>&1"
 
 
 rule data_dhash:
     input:
-        records="results/data/records.parquet",
-        splits=expand(
-            "results/data/splits/{split}.parquet", split=["train", "val", "test"]
-        ),
+        records=L.RECORDS,
+        splits=[L.split_file(s) for s in ("train", "val", "test")],
         # The tiny base's pretraining images are checked against the test split too.
         pretrain=pretrain_corpus_files(config),
     output:
-        hashes="results/data/dhash.parquet",
+        hashes=L.DHASH,
         near="results/data/near_duplicates.csv",
         histogram="results/data/dhash_histogram.csv",
         md="results/data/dhash_report.md",
@@ -79,10 +81,14 @@ rule data_dhash:
         mem_mb=1000,
         runtime=5,
     params:
-        cfg=json.dumps(config["data"], sort_keys=True),
+        cfg=json.dumps(DT.job_config(config, "dhash"), sort_keys=True),
         pretrain=lambda wc, input: (
             f"--pretrain-corpus {input.pretrain}" if input.pretrain else ""
         ),
+        # The images lie under the data folder, beside the records.
+        data_root=lambda wc, input: os.path.dirname(input.records),
+        splits_dir=lambda wc, input: os.path.dirname(input.splits[0]),
+        out_dir=lambda wc, output: os.path.dirname(output.hashes),
     shell:
-        "python -m coralplan.data dhash --data-root results/data --splits-dir results/data/splits"
-        " {params.pretrain} --config-json {params.cfg:q} --out-dir results/data > {log} 2>&1"
+        "python -m coralplan.data dhash --data-root {params.data_root} --splits-dir {params.splits_dir}"
+        " {params.pretrain} --config-json {params.cfg:q} --out-dir {params.out_dir} > {log} 2>&1"

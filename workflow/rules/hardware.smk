@@ -2,30 +2,35 @@
 # pool twin), their merge into episode logs, the 36 simulated counterparts and
 # the paired scoring of Table IV. See resources/hardware/README.md.
 
+from coralplan import layout as L
 from coralplan.hardware import targets as hwt
+from coralplan.planner import targets as HW_PT
 
-# Jobs get the sections they read (a change elsewhere does not rerun them); the
-# table jobs also get the main scoring setting and what their provenance stamp reads.
-HW_JOB = {k: config.get(k) for k in ("threads_per_job", "hardware", "sim", "planner")}
-HW_JOB_JSON = json.dumps(HW_JOB, sort_keys=True, default=str)
-HW_CFG_JSON = json.dumps(
-    {
-        **HW_JOB,
-        "scoring": scoring_with(config),
-        "data": provenance_keys(config)["data"],
-    },
-    sort_keys=True,
-    default=str,
+HW_ON = hwt.enabled(config)
+# Each job gets what it reads (hardware.targets.job_config): a new training seed,
+# scoring setting or report option reruns no hardware job.
+HW_JOB = {
+    job: json.dumps(hwt.job_config(config, job), sort_keys=True)
+    for job in hwt.JOB_HARDWARE_KEYS
+}
+HW_PATHS = hwt.episode_paths(config) if HW_ON else {}
+# The rules stay defined with the stage off; naming one of their outputs fails.
+HW_GUARD = refuse_unless(HW_ON, "hardware.enabled is false: the hardware stage is off")
+# With real recordings (hardware.logs_dir) the twin never runs; its folders lie in
+# results/, never in hardware.logs_dir (checked with the config).
+HW_TWIN_GUARD = refuse_unless(
+    HW_ON and not hwt.uses_real_logs(config),
+    "hardware.logs_dir is set: the recordings there are used, the twin does not run",
 )
-HW_PATHS = hwt.episode_paths(config) if config["hardware"]["enabled"] else {}
 
 
 rule hardware_manifest:
     input:
         # The operator phrasings each pair's task text is drawn from.
         texts=config["sim"]["task_texts"],
+        stage=HW_GUARD,
     output:
-        "results/hardware/pairs.csv",
+        L.HW_MANIFEST,
     log:
         "results/logs/hardware/manifest.log",
     conda:
@@ -35,7 +40,7 @@ rule hardware_manifest:
         mem_mb=500,
         runtime=2,
     params:
-        cfg=HW_JOB_JSON,
+        cfg=HW_JOB["manifest"],
     shell:
         "python -m coralplan.hardware manifest --config-json {params.cfg:q}"
         " --out {output} > {log} 2>&1"
@@ -45,11 +50,12 @@ rule hardware_manifest:
 # (loading the model once), then one job per episode executes its plan.
 rule hardware_frames:
     input:
-        manifest="results/hardware/pairs.csv",
+        manifest=L.HW_MANIFEST,
         logs=hwt.real_log_folders(config),
+        stage=HW_GUARD,
     output:
-        frames=hwt.frame_paths(config) if config["hardware"]["enabled"] else [],
-        index="results/hardware/frames/frames.parquet",
+        frames=hwt.frame_paths(config) if HW_ON else [],
+        index=f"{L.HW_FRAMES_DIR}/frames.parquet",
     log:
         "results/logs/hardware/frames.log",
     conda:
@@ -59,19 +65,21 @@ rule hardware_frames:
         mem_mb=1500,
         runtime=10,
     params:
-        cfg=HW_JOB_JSON,
+        cfg=HW_JOB["frames"],
+        out_dir=lambda wc, output: os.path.dirname(output.index),
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
-        " frames --config-json {params.cfg:q} --out-dir results/hardware/frames > {log} 2>&1"
+        " frames --config-json {params.cfg:q} --out-dir {params.out_dir} > {log} 2>&1"
 
 
 rule hardware_plans:
     input:
         frames=rules.hardware_frames.output.frames,
-        index="results/hardware/frames/frames.parquet",
+        index=rules.hardware_frames.output.index,
         planner=hwt.planner_files(config),
+        stage=HW_GUARD,
     output:
-        "results/hardware/plans.parquet",
+        L.HW_PLANS,
     log:
         "results/logs/hardware/plans.log",
     conda:
@@ -81,42 +89,46 @@ rule hardware_plans:
         mem_mb=4000,
         runtime=30,
     params:
-        cfg=HW_JOB_JSON,
+        cfg=HW_JOB["plans"],
+        frames_dir=lambda wc, input: os.path.dirname(input.index),
+        base=lambda wc: HW_PT.base_dir(config),
+        adapters=lambda wc: L.ADAPTERS_DIR,
     shell:
         "python -m coralplan.hardware --threads {threads} plans --config-json {params.cfg:q}"
-        " --frames-dir results/hardware/frames --out {output} > {log} 2>&1"
+        " --frames-dir {params.frames_dir} --base-dir {params.base}"
+        " --adapters-dir {params.adapters} --out {output} > {log} 2>&1"
 
 
-if not hwt.uses_real_logs(config):
-
-    rule hardware_emulate:
-        input:
-            plans="results/hardware/plans.parquet",
-        output:
-            directory("results/hardware/logs/hw-{pair_id}"),
-        log:
-            "results/logs/hardware/emulate/{pair_id}.log",
-        conda:
-            "../envs/coralplan.yaml"
-        threads: 1
-        resources:
-            mem_mb=3000,
-            runtime=20,
-        params:
-            cfg=HW_JOB_JSON,
-        shell:
-            "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
-            " emulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id}"
-            " --plans {input.plans}"
-            " --out {output} > {log} 2>&1"
+rule hardware_emulate:
+    input:
+        plans=L.HW_PLANS,
+        stage=HW_TWIN_GUARD,
+    output:
+        directory(f"{L.TWIN_LOGS_DIR}/hw-{{pair_id}}"),
+    log:
+        "results/logs/hardware/emulate/{pair_id}.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=20,
+    params:
+        cfg=HW_JOB["emulate"],
+    shell:
+        "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
+        " emulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id}"
+        " --plans {input.plans}"
+        " --out {output} > {log} 2>&1"
 
 
 rule hardware_merge:
     input:
-        hwt.log_folder_input(config),
+        folder=hwt.log_folder_input(config),
+        stage=HW_GUARD,
     output:
-        episode="results/hardware/episodes/{hw_id}.parquet",
-        report="results/hardware/merge/{hw_id}.json",
+        episode=L.hw_episode_log("{hw_id}"),
+        report=L.hw_merge_report("{hw_id}"),
     log:
         "results/logs/hardware/merge/{hw_id}.log",
     conda:
@@ -126,19 +138,20 @@ rule hardware_merge:
         mem_mb=2000,
         runtime=10,
     params:
-        cfg=HW_JOB_JSON,
+        cfg=HW_JOB["merge"],
     shell:
-        "python -m coralplan.hardware merge --config-json {params.cfg:q} --folder {input}"
+        "python -m coralplan.hardware merge --config-json {params.cfg:q} --folder {input.folder}"
         " --out {output.episode} --report {output.report} > {log} 2>&1"
 
 
 rule hardware_simulate:
     input:
-        plans="results/hardware/plans.parquet",
+        plans=L.HW_PLANS,
         # Real recordings fix the counterpart's start pose (target-relative).
         log=hwt.real_log_input(config),
+        stage=HW_GUARD,
     output:
-        "results/hardware/sim/episodes/simhw-{pair_id}.parquet",
+        L.hw_sim_episode_log("simhw-{pair_id}"),
     log:
         "results/logs/hardware/simulate/{pair_id}.log",
     conda:
@@ -148,7 +161,7 @@ rule hardware_simulate:
         mem_mb=3000,
         runtime=20,
     params:
-        cfg=HW_JOB_JSON,
+        cfg=HW_JOB["simulate"],
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
         " simulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id}"
@@ -158,9 +171,10 @@ rule hardware_simulate:
 
 rule hardware_merge_report:
     input:
-        HW_PATHS.get("merge", []),
+        reports=HW_PATHS.get("merge", []),
+        stage=HW_GUARD,
     output:
-        multiext("results/hardware/merge_report", ".md", ".csv"),
+        multiext(f"{L.HW_DIR}/merge_report", ".md", ".csv"),
     log:
         "results/logs/hardware/merge_report.log",
     conda:
@@ -170,30 +184,32 @@ rule hardware_merge_report:
         mem_mb=500,
         runtime=2,
     params:
-        cfg=HW_CFG_JSON,
-        unlabelled=hwt.unlabelled_recordings(config),
+        cfg=HW_JOB["merge_report"],
+        unlabelled=hwt.unlabelled_recordings(config) if HW_ON else [],
+        stem=lambda wc, output: os.path.splitext(output[0])[0],
     shell:
         "python -m coralplan.hardware merge-report --config-json {params.cfg:q}"
-        " --reports {input} --unlabelled {params.unlabelled}"
-        " --out-stem results/hardware/merge_report > {log} 2>&1"
+        " --reports {input.reports} --unlabelled {params.unlabelled}"
+        " --out-stem {params.stem} > {log} 2>&1"
 
 
 rule hardware_paired:
     input:
-        manifest="results/hardware/pairs.csv",
+        manifest=L.HW_MANIFEST,
         hw=HW_PATHS.get("hw", []),
         sim=HW_PATHS.get("sim", []),
+        stage=HW_GUARD,
     output:
-        scores="results/hardware/paired_scores.parquet",
-        tex="results/tables/paired.tex",
-        md="results/tables/paired.md",
+        scores=f"{L.HW_DIR}/paired_scores.parquet",
+        tex=f"{L.TABLES_DIR}/paired.tex",
+        md=f"{L.TABLES_DIR}/paired.md",
         csv=report(
-            "results/tables/paired.csv",
+            f"{L.TABLES_DIR}/paired.csv",
             caption="../report/table_paired.rst",
             category="Tables",
         ),
-        agreement=multiext("results/tables/paired_agreement", ".md", ".csv"),
-        kc="results/tables/paired_kc.csv",
+        agreement=multiext(L.table_stem("paired_agreement"), ".md", ".csv"),
+        kc=f"{L.TABLES_DIR}/paired_kc.csv",
     log:
         "results/logs/hardware/paired.log",
     conda:
@@ -203,12 +219,14 @@ rule hardware_paired:
         mem_mb=2000,
         runtime=5,
     params:
-        cfg=HW_CFG_JSON,
+        cfg=HW_JOB["paired"],
+        table=lambda wc, output: os.path.splitext(output.tex)[0],
+        agreement=lambda wc, output: os.path.splitext(output.agreement[0])[0],
     shell:
         "python -m coralplan.hardware paired --config-json {params.cfg:q}"
         " --manifest {input.manifest} --hw {input.hw} --sim {input.sim}"
-        " --out-scores {output.scores} --out-table results/tables/paired"
-        " --out-agreement results/tables/paired_agreement --out-kc {output.kc} > {log} 2>&1"
+        " --out-scores {output.scores} --out-table {params.table}"
+        " --out-agreement {params.agreement} --out-kc {output.kc} > {log} 2>&1"
 
 
 localrules:

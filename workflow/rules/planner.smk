@@ -1,18 +1,23 @@
 # CoralPlan planner stage: tiny base, one LoRA adapter per (setting, seed),
 # predictions of every model and control, scores, Table I and the probes.
+from coralplan import layout as L
 from coralplan.planner import targets as PT
 
 P_CFG = config["planner"]
 P_THREADS = P_CFG["threads"]
-P_DIR = PT.PLANNER_DIR
+P_DIR = L.PLANNER_DIR
 P_BASE = PT.base_dir(config)
 P_SPLITS = P_CFG["eval_splits"]
 P_CF_SPLIT = P_CFG["counterfactual"]["split"]
-P_SPLIT_FILES = sorted(
-    {f"{PT.SPLITS_DIR}/{s}.parquet" for s in [*P_SPLITS, P_CF_SPLIT]}
-)
+P_SPLIT_FILES = sorted({L.split_file(s) for s in [*P_SPLITS, P_CF_SPLIT]})
 P_INFER = json.dumps(PT.inference_options(config), sort_keys=True)
-P_TABLE_CFG = json.dumps({"data": config["data"], "planner": P_CFG}, sort_keys=True)
+# One adapter's folder (wildcards lora_setting, seed).
+P_ADAPTER = L.adapter_dir("{lora_setting}", "{seed}")
+# Tables and probes get the planner keys they read (planner.targets.job_config).
+P_JOB = {
+    job: json.dumps(PT.job_config(config, job), sort_keys=True)
+    for job in ("score", "table", "counterfactual", "diagnostics")
+}
 
 
 wildcard_constraints:
@@ -29,8 +34,8 @@ localrules:
 
 rule planner_pretrain_data:
     output:
-        corpus=f"{PT.PRETRAIN_DIR}/corpus.parquet",
-        images=directory(f"{PT.PRETRAIN_DIR}/images"),
+        corpus=f"{L.PRETRAIN_DIR}/corpus.parquet",
+        images=directory(f"{L.PRETRAIN_DIR}/images"),
     log:
         "results/logs/planner/pretrain_data.log",
     conda:
@@ -41,7 +46,7 @@ rule planner_pretrain_data:
         runtime=10,
     params:
         cfg=json.dumps(PT.pretrain_data_config(config), sort_keys=True),
-        out_dir=lambda wc: PT.PRETRAIN_DIR,
+        out_dir=lambda wc: L.PRETRAIN_DIR,
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.planner --threads {threads}"
         " pretrain-data --pretrain-json {params.cfg:q} --out-dir {params.out_dir} > {log} 2>&1"
@@ -49,10 +54,10 @@ rule planner_pretrain_data:
 
 rule planner_pretrain:
     input:
-        corpus=f"{PT.PRETRAIN_DIR}/corpus.parquet",
-        images=f"{PT.PRETRAIN_DIR}/images",
+        corpus=f"{L.PRETRAIN_DIR}/corpus.parquet",
+        images=f"{L.PRETRAIN_DIR}/images",
     output:
-        directory(PT.TINY_BASE_DIR),
+        directory(L.TINY_BASE_DIR),
     log:
         "results/logs/planner/pretrain.log",
     benchmark:
@@ -74,9 +79,9 @@ rule planner_pretrain:
 
 rule planner_majority:
     input:
-        train=f"{PT.SPLITS_DIR}/train.parquet",
+        train=L.split_file("train"),
     output:
-        f"{PT.ADAPTERS_DIR}/majority/plan.json",
+        L.majority_plan(),
     log:
         "results/logs/planner/majority.log",
     conda:
@@ -92,16 +97,16 @@ rule planner_majority:
 rule planner_train:
     input:
         base=P_BASE,
-        train=f"{PT.SPLITS_DIR}/train.parquet",
-        physical=f"{PT.SPLITS_DIR}/physical.parquet",
+        train=L.split_file("train"),
+        physical=L.split_file("physical"),
     output:
-        adapter=f"{PT.ADAPTERS_DIR}/{{setting}}/seed{{seed}}/adapter_model.safetensors",
-        config=f"{PT.ADAPTERS_DIR}/{{setting}}/seed{{seed}}/adapter_config.json",
-        resolved=f"{PT.ADAPTERS_DIR}/{{setting}}/seed{{seed}}/resolved_config.json",
+        adapter=f"{P_ADAPTER}/adapter_model.safetensors",
+        config=f"{P_ADAPTER}/adapter_config.json",
+        resolved=f"{P_ADAPTER}/resolved_config.json",
     log:
-        "results/logs/planner/train_{setting}_seed{seed}.log",
+        "results/logs/planner/train_{lora_setting}_seed{seed}.log",
     wildcard_constraints:
-        setting="full|instruction_only|image_only",
+        lora_setting="full|instruction_only|image_only",
     conda:
         "../envs/coralplan.yaml"
     threads: P_THREADS
@@ -114,11 +119,11 @@ rule planner_train:
         ),
         lora=json.dumps(P_CFG["lora"], sort_keys=True),
         data_root=lambda wc: PT.data_root(config),
-        out_dir=f"{PT.ADAPTERS_DIR}/{{setting}}/seed{{seed}}",
+        out_dir=P_ADAPTER,
     shell:
         "python -m coralplan.planner --threads {threads} train --base-dir {input.base}"
         " --train {input.train} --physical {input.physical} --data-root {params.data_root}"
-        " --setting {wildcards.setting} --seed {wildcards.seed}"
+        " --setting {wildcards.lora_setting} --seed {wildcards.seed}"
         " --train-json {params.train:q} --lora-json {params.lora:q}"
         " --out-dir {params.out_dir} > {log} 2>&1"
 
@@ -126,15 +131,15 @@ rule planner_train:
 rule planner_predict_full:
     input:
         base=P_BASE,
-        adapter=f"{PT.ADAPTERS_DIR}/full/seed{{seed}}/adapter_model.safetensors",
+        adapter=f"{L.adapter_dir('full', '{seed}')}/adapter_model.safetensors",
         splits=P_SPLIT_FILES,
     output:
-        preds=expand(
-            f"{P_DIR}/predictions/full-seed{{{{seed}}}}{{shuffle}}/{{split}}.parquet",
-            shuffle=["", *[f"-shuffle{s}" for s in P_CFG["shuffle_seeds"]]],
-            split=P_SPLITS,
-        ),
-        probes=f"{P_DIR}/counterfactual/full-seed{{seed}}.parquet",
+        preds=[
+            L.prediction_file(model, split)
+            for model in PT.full_model_names("{seed}", P_CFG["shuffle_seeds"])
+            for split in P_SPLITS
+        ],
+        probes=L.counterfactual_file(PT.adapter_name("full", "{seed}")),
     log:
         "results/logs/planner/predict_full_seed{seed}.log",
     conda:
@@ -144,8 +149,8 @@ rule planner_predict_full:
         mem_mb=P_CFG["resources"]["predict_mem_mb"],
         runtime=P_CFG["resources"]["predict_runtime"],
     params:
-        adapters_dir=lambda wc: PT.ADAPTERS_DIR,
-        splits_dir=lambda wc: PT.SPLITS_DIR,
+        adapters_dir=lambda wc: L.ADAPTERS_DIR,
+        splits_dir=lambda wc: L.SPLITS_DIR,
         out_root=lambda wc: P_DIR,
         infer=P_INFER,
         data_root=lambda wc: PT.data_root(config),
@@ -164,18 +169,18 @@ rule planner_predict_full:
 rule planner_predict:
     input:
         base=P_BASE,
-        adapter=f"{PT.ADAPTERS_DIR}/{{setting}}/seed{{seed}}/adapter_model.safetensors",
+        adapter=f"{P_ADAPTER}/adapter_model.safetensors",
         splits=P_SPLIT_FILES,
     output:
-        preds=expand(
-            f"{P_DIR}/predictions/{{{{setting}}}}-seed{{{{seed}}}}/{{split}}.parquet",
-            split=P_SPLITS,
-        ),
-        probes=f"{P_DIR}/counterfactual/{{setting}}-seed{{seed}}.parquet",
+        preds=[
+            L.prediction_file(PT.adapter_name("{lora_setting}", "{seed}"), s)
+            for s in P_SPLITS
+        ],
+        probes=L.counterfactual_file(PT.adapter_name("{lora_setting}", "{seed}")),
     log:
-        "results/logs/planner/predict_{setting}_seed{seed}.log",
+        "results/logs/planner/predict_{lora_setting}_seed{seed}.log",
     wildcard_constraints:
-        setting="instruction_only|image_only",
+        lora_setting="instruction_only|image_only",
     conda:
         "../envs/coralplan.yaml"
     threads: P_THREADS
@@ -183,8 +188,8 @@ rule planner_predict:
         mem_mb=P_CFG["resources"]["predict_mem_mb"],
         runtime=P_CFG["resources"]["predict_runtime"],
     params:
-        adapters_dir=lambda wc: PT.ADAPTERS_DIR,
-        splits_dir=lambda wc: PT.SPLITS_DIR,
+        adapters_dir=lambda wc: L.ADAPTERS_DIR,
+        splits_dir=lambda wc: L.SPLITS_DIR,
         out_root=lambda wc: P_DIR,
         infer=P_INFER,
         data_root=lambda wc: PT.data_root(config),
@@ -192,7 +197,7 @@ rule planner_predict:
         cf=P_CFG["counterfactual"],
     shell:
         "python -m coralplan.planner --threads {threads} predict --base-dir {input.base}"
-        " --adapters-dir {params.adapters_dir} --setting {wildcards.setting}"
+        " --adapters-dir {params.adapters_dir} --setting {wildcards.lora_setting}"
         " --seed {wildcards.seed} --splits-dir {params.splits_dir}"
         " --data-root {params.data_root} --splits {params.splits}"
         " --counterfactual-split {params.cf[split]}"
@@ -203,11 +208,9 @@ rule planner_predict:
 rule planner_rules_predict:
     input:
         splits=P_SPLIT_FILES,
-        plan=lambda wc: (
-            [f"{PT.ADAPTERS_DIR}/majority/plan.json"] if wc.kind == "majority" else []
-        ),
+        plan=lambda wc: ([L.majority_plan()] if wc.kind == "majority" else []),
     output:
-        expand(f"{P_DIR}/predictions/{{{{kind}}}}/{{split}}.parquet", split=P_SPLITS),
+        [L.prediction_file("{kind}", s) for s in P_SPLITS],
     log:
         "results/logs/planner/predict_{kind}.log",
     wildcard_constraints:
@@ -219,8 +222,8 @@ rule planner_rules_predict:
         mem_mb=500,
         runtime=5,
     params:
-        adapters_dir=lambda wc: PT.ADAPTERS_DIR,
-        splits_dir=lambda wc: PT.SPLITS_DIR,
+        adapters_dir=lambda wc: L.ADAPTERS_DIR,
+        splits_dir=lambda wc: L.SPLITS_DIR,
         out_root=lambda wc: P_DIR,
         splits=" ".join(P_SPLITS),
     shell:
@@ -233,7 +236,7 @@ rule planner_score:
     input:
         PT.prediction_files(config),
     output:
-        f"{P_DIR}/scores.parquet",
+        L.PLANNER_SCORES,
     log:
         "results/logs/planner/score.log",
     conda:
@@ -243,9 +246,9 @@ rule planner_score:
         mem_mb=1000,
         runtime=5,
     params:
-        splits_dir=lambda wc: PT.SPLITS_DIR,
+        splits_dir=lambda wc: L.SPLITS_DIR,
         out_root=lambda wc: P_DIR,
-        cfg=P_TABLE_CFG,
+        cfg=P_JOB["score"],
     shell:
         "python -m coralplan.planner score --config-json {params.cfg:q}"
         " --splits-dir {params.splits_dir} --out-root {params.out_root} --out {output} > {log} 2>&1"
@@ -253,12 +256,12 @@ rule planner_score:
 
 rule planner_table:
     input:
-        f"{P_DIR}/scores.parquet",
+        L.PLANNER_SCORES,
     output:
-        tex=f"{PT.TABLES_DIR}/planning.tex",
-        md=f"{PT.TABLES_DIR}/planning.md",
+        tex=f"{L.TABLES_DIR}/planning.tex",
+        md=f"{L.TABLES_DIR}/planning.md",
         csv=report(
-            f"{PT.TABLES_DIR}/planning.csv",
+            f"{L.TABLES_DIR}/planning.csv",
             caption="../report/table_planning.rst",
             category="Tables",
         ),
@@ -272,7 +275,7 @@ rule planner_table:
         runtime=5,
     params:
         stem=lambda wc, output: os.path.splitext(output.tex)[0],
-        cfg=P_TABLE_CFG,
+        cfg=P_JOB["table"],
     shell:
         "python -m coralplan.planner table --scores {input} --config-json {params.cfg:q}"
         " --stem {params.stem} > {log} 2>&1"
@@ -282,7 +285,7 @@ rule planner_counterfactual_table:
     input:
         PT.counterfactual_files(config),
     output:
-        multiext(f"{PT.TABLES_DIR}/counterfactual", ".tex", ".md", ".csv"),
+        multiext(L.table_stem("counterfactual"), ".tex", ".md", ".csv"),
     log:
         "results/logs/planner/counterfactual.log",
     conda:
@@ -293,7 +296,7 @@ rule planner_counterfactual_table:
         runtime=5,
     params:
         stem=lambda wc, output: os.path.splitext(output[0])[0],
-        cfg=P_TABLE_CFG,
+        cfg=P_JOB["counterfactual"],
     shell:
         "python -m coralplan.planner counterfactual --inputs {input} --config-json {params.cfg:q}"
         " --stem {params.stem} > {log} 2>&1"
@@ -301,13 +304,11 @@ rule planner_counterfactual_table:
 
 rule planner_diagnostics:
     input:
-        scores=f"{P_DIR}/scores.parquet",
+        scores=L.PLANNER_SCORES,
         base=P_BASE,
-        splits=sorted(
-            {f"{PT.SPLITS_DIR}/{s}.parquet" for s in ["train", "test", *P_SPLITS]}
-        ),
+        splits=sorted({L.split_file(s) for s in ["train", "test", *P_SPLITS]}),
     output:
-        multiext(f"{PT.TABLES_DIR}/planner_diagnostics", ".tex", ".md", ".csv"),
+        multiext(L.table_stem("planner_diagnostics"), ".tex", ".md", ".csv"),
     log:
         "results/logs/planner/diagnostics.log",
     conda:
@@ -318,12 +319,12 @@ rule planner_diagnostics:
         runtime=15,
     params:
         stem=lambda wc, output: os.path.splitext(output[0])[0],
-        splits_dir=lambda wc: PT.SPLITS_DIR,
+        splits_dir=lambda wc: L.SPLITS_DIR,
         data_root=lambda wc: PT.data_root(config),
         tiny_seed=(
             f"--tiny-seed {P_CFG['tiny']['seed']}" if P_CFG["base"] == "tiny" else ""
         ),
-        cfg=P_TABLE_CFG,
+        cfg=P_JOB["diagnostics"],
     shell:
         "python -m coralplan.planner --threads {threads} diagnostics --scores {input.scores}"
         " --splits-dir {params.splits_dir} --data-root {params.data_root}"

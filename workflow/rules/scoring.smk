@@ -2,6 +2,7 @@
 # every frozen episode log scored under each named setting of
 # config["scoring"]["settings"] (a new setting adds only these rescoring and
 # table jobs), Table II per planner, Table III and the extra sensitivity grids.
+from coralplan import layout as L
 from coralplan.sim import targets as ST
 
 # Tables of the main setting; a rescoring job gets its own setting alone.
@@ -17,7 +18,7 @@ SC_DEFAULT = ST.default_planner(config)
 
 wildcard_constraints:
     cohort=r"sim(-[A-Za-z0-9_-]+)?",
-    setting=r"[A-Za-z][A-Za-z0-9_-]*",
+    score_setting=r"[A-Za-z][A-Za-z0-9_-]*",
 
 
 localrules:
@@ -34,9 +35,9 @@ rule scoring_sim:
     input:
         logs=lambda w: ST.cohort_logs(config, w.cohort),
     output:
-        scores="results/scoring/{cohort}/{setting}.parquet",
+        scores=L.score_file("{cohort}", "{score_setting}"),
     log:
-        "results/logs/scoring/{cohort}/{setting}.log",
+        "results/logs/scoring/{cohort}/{score_setting}.log",
     conda:
         "../envs/coralplan.yaml"
     threads: 1
@@ -44,9 +45,9 @@ rule scoring_sim:
         mem_mb=1000,
         runtime=5,
     params:
-        cfg=lambda w: scoring_job_json(config, w.setting),
+        cfg=lambda w: scoring_job_json(config, w.score_setting),
     shell:
-        "python -m coralplan.sim score --threads {threads} --config-json {params.cfg:q} --setting {wildcards.setting}"
+        "python -m coralplan.sim score --threads {threads} --config-json {params.cfg:q} --setting {wildcards.score_setting}"
         " --out {output.scores} --logs {input.logs} > {log} 2>&1"
 
 
@@ -54,7 +55,7 @@ rule scoring_sim_unlabelled:
     input:
         logs=lambda w: ST.cohort_logs(config, w.cohort),
     output:
-        "results/scoring/{cohort}/excluded_unlabelled.csv",
+        f"{L.SCORING_DIR}/{{cohort}}/excluded_unlabelled.csv",
     log:
         "results/logs/scoring/{cohort}/unlabelled.log",
     conda:
@@ -74,14 +75,14 @@ rule scoring_sim_table_exec:
     input:
         scores=ST.score_file(config, SC_DEFAULT, config["scoring"]["main_setting"]),
     output:
-        tex="results/tables/execution.tex",
-        md="results/tables/execution.md",
+        tex=f"{L.TABLES_DIR}/execution.tex",
+        md=f"{L.TABLES_DIR}/execution.md",
         csv=report(
-            "results/tables/execution.csv",
+            f"{L.TABLES_DIR}/execution.csv",
             caption="../report/table_execution.rst",
             category="Tables",
         ),
-        counts="results/scoring/sim/execution_counts.csv",
+        counts=f"{L.SCORING_DIR}/sim/execution_counts.csv",
     log:
         "results/logs/scoring/execution.log",
     conda:
@@ -108,8 +109,8 @@ rule scoring_sim_table_exec_planner:
             config, w.planner, config["scoring"]["main_setting"]
         ),
     output:
-        tables=multiext("results/tables/execution_{planner}", ".tex", ".md", ".csv"),
-        counts="results/scoring/sim-{planner}/execution_counts.csv",
+        tables=multiext(L.table_stem("execution_{planner}"), ".tex", ".md", ".csv"),
+        counts=f"{L.SCORING_DIR}/sim-{{planner}}/execution_counts.csv",
     log:
         "results/logs/scoring/execution_{planner}.log",
     conda:

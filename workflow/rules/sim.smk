@@ -1,23 +1,13 @@
 # Rules of the sim stage (see docs/contracts.md): the MJCF pool scene, the
 # factorial manifest, the initial on-board frames, one planning job per planner
 # (all episodes batched), then one job per episode writing its frozen log.
+from coralplan import layout as L
 from coralplan.planner import targets as S_PT
 from coralplan.sim import targets as ST
 
-# What episodes depend on: every sim key except the planner list (a planner's
-# spec reaches only its own jobs) and the rescoring grids, so adding a planner
-# or a grid value re-runs no existing episode.
-S_EPISODE_CFG = json.dumps(
-    {
-        "threads_per_job": THREADS,
-        "sim": {
-            k: v
-            for k, v in config["sim"].items()
-            if k not in ("planners", "sensitivity")
-        },
-    },
-    sort_keys=True,
-)
+# What the pool and the episodes read (sim.targets.episode_config): adding a
+# planner or a grid value re-runs no existing episode.
+S_EPISODE_CFG = json.dumps({"sim": ST.episode_config(config)}, sort_keys=True)
 
 # The offline predictions' inference options, so sim plans decode the same way.
 S_INFER = json.dumps(S_PT.inference_options(config), sort_keys=True)
@@ -100,7 +90,7 @@ rule sim_plans:
         frames=ST.frames(config),
         model=lambda w: ST.planner_model_inputs(config, w.planner),
     output:
-        "results/sim/{planner}/plans.parquet",
+        L.sim_plans("{planner}"),
     log:
         "results/logs/sim/{planner}/plans.log",
     conda:
@@ -115,7 +105,7 @@ rule sim_plans:
         infer=S_INFER,
         frames_dir=lambda w, input: os.path.dirname(input.frames[0]),
         base=S_PT.base_dir(config),
-        adapters=S_PT.ADAPTERS_DIR,
+        adapters=L.ADAPTERS_DIR,
     shell:
         "python -m coralplan.sim plans --threads {threads} --config-json {params.cfg:q} --manifest {input.manifest}"
         " --frames-dir {params.frames_dir} --spec-json {params.spec:q} --infer-json {params.infer:q} --base-dir {params.base}"
@@ -134,7 +124,7 @@ rule sim_episode_batch:
     input:
         manifest=ST.MANIFEST,
         scene=ST.SCENE,
-        plans="results/sim/{planner}/plans.parquet",
+        plans=L.sim_plans("{planner}"),
     output:
         ST.batch_outputs(config),
     log:
@@ -165,9 +155,9 @@ rule sim_episode:
     input:
         manifest=ST.MANIFEST,
         scene=ST.SCENE,
-        plans="results/sim/{planner}/plans.parquet",
+        plans=L.sim_plans("{planner}"),
     output:
-        "results/sim/{planner}/episodes/{eid}.parquet",
+        L.sim_episode_log("{planner}", "{eid}"),
     log:
         "results/logs/sim/{planner}/episodes/{eid}.log",
     conda:

@@ -7,7 +7,7 @@ properties:
     type: array
     items: {type: string, enum: [data, planner, sim, hardware]}
     default: [data, planner, sim, hardware]
-    description: stages whose outputs the comparison and the figures read (each only once the stage has landed and its config section is present and enabled)
+    description: stages whose outputs the comparison and the figures read (each only while its config section is present and enabled)
   figures:
     type: array
     items: {type: string, enum: [orbit_sweep, trajectories, kc_panel, sensitivity, completion_by_condition, confusion_seed42]}
