@@ -217,7 +217,7 @@ planner:
   resources: {train_mem_mb: 3000, train_runtime: 60, predict_mem_mb: 3000, predict_runtime: 60}
 
 report:
-  # Stages whose outputs the comparison and figures read (once landed).
+  # Stages whose outputs the comparison and figures read.
   stages: [data, planner, sim, hardware]
   figures: [orbit_sweep, trajectories, kc_panel, sensitivity, completion_by_condition, confusion_seed42]
   dpi: 200
