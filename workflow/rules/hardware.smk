@@ -54,8 +54,10 @@ rule hardware_frames:
         logs=hwt.real_log_folders(config),
         stage=HW_GUARD,
     output:
-        frames=hwt.frame_paths(config) if HW_ON else [],
-        index=f"{L.HW_FRAMES_DIR}/frames.parquet",
+        # Read only by hardware_plans, which reruns whenever they are rebuilt: the
+        # one intermediate safe to delete (Snakemake still sees a changed twin).
+        frames=temp(hwt.frame_paths(config) if HW_ON else []),
+        index=temp(f"{L.HW_FRAMES_DIR}/frames.parquet"),
     log:
         "results/logs/hardware/frames.log",
     conda:
