@@ -148,9 +148,9 @@ def test_a_changed_twin_parameter_reruns_only_hardware_and_report(finished_subse
     jobs = rerun_jobs(finished_subset, "hardware:\n  twin:\n    current_mps: 0.02\n", tmp_path)
     assert jobs.get("hardware_emulate") == 3 and jobs.get("hardware_merge") == 3, jobs
     assert "hardware_paired" in jobs, jobs
+    # The twin's camera makes the initial frames the planner sees, so the plans and the
+    # simulated counterparts may follow; no other stage reads the twin.
     assert {rule.split("_")[0] for rule in jobs} <= {"hardware", "report"}, jobs
-    # The planner's plans and the simulated counterparts do not read the twin.
-    assert "hardware_plans" not in jobs and "hardware_simulate" not in jobs, jobs
 
 
 def test_a_changed_figure_dpi_reruns_only_the_figures(finished_subset, tmp_path):

@@ -8,6 +8,7 @@ import logging
 import sys
 from pathlib import Path
 
+from coralplan import layout
 from coralplan.io import atomic_dir, read_parquet, write_json, write_parquet
 from coralplan.planner import api
 from coralplan.planner.controls import majority_plan
@@ -23,6 +24,7 @@ from coralplan.planner.model import build_tiny_base, setting_uses_image
 from coralplan.planner.predict import parsed_table, run_planner
 from coralplan.planner.pretrain import pretrain_model, write_corpus
 from coralplan.planner.scores import score_all, write_counterfactual_table, write_planning_table
+from coralplan.planner.targets import adapter_name, shuffle_name
 from coralplan.planner.train import train_adapter
 from coralplan.runtime import pin_threads
 
@@ -100,7 +102,7 @@ def cmd_predict(args) -> None:
     """All predictions of one adapter: its splits, shuffles (full) and probes."""
     _threads(args)
     infer = json.loads(args.infer_json)
-    spec = {"name": f"{args.setting}-seed{args.seed}", "kind": "adapter"}
+    spec = {"name": adapter_name(args.setting, args.seed), "kind": "adapter"}
     spec.update(setting=args.setting, seed=args.seed)
     planner = api.load_planner(
         spec,
@@ -109,12 +111,11 @@ def cmd_predict(args) -> None:
         **infer,
     )
     use_image = setting_uses_image(args.setting)
-    root = Path(args.out_root)
     meta = {"planner": {"setting": args.setting, "seed": args.seed, **infer}}
     for split in args.splits:
-        frame = scorable(read_split(Path(args.splits_dir) / f"{split}.parquet"))
+        frame = scorable(read_split(layout.split_file(split, args.splits_dir)))
         texts = run_planner(planner, frame, args.data_root, use_image)
-        out = root / "predictions" / spec["name"] / f"{split}.parquet"
+        out = layout.prediction_file(spec["name"], split, args.out_root)
         write_parquet(out, parsed_table(frame["record_id"], texts), metadata=meta)
         if args.setting == "full":
             for s in args.shuffle_seeds:
@@ -123,10 +124,10 @@ def cmd_predict(args) -> None:
                 texts = run_planner(planner, shuffled, args.data_root, True)
                 table = parsed_table(shuffled["record_id"], texts)
                 table.insert(1, "image_record", shuffled["image_record"].to_numpy())
-                name = f"{spec['name']}-shuffle{s}"
-                write_parquet(root / "predictions" / name / f"{split}.parquet", table, meta)
+                name = shuffle_name(args.seed, s)
+                write_parquet(layout.prediction_file(name, split, args.out_root), table, meta)
     if args.counterfactual_split:
-        frame = scorable(read_split(Path(args.splits_dir) / f"{args.counterfactual_split}.parquet"))
+        frame = scorable(read_split(layout.split_file(args.counterfactual_split, args.splits_dir)))
         pairs = counterfactual_pairs(frame, args.counterfactual_seed)
         texts = run_planner(planner, pairs, args.data_root, use_image)
         table = parsed_table(pairs["record_id"], texts)
@@ -134,7 +135,7 @@ def cmd_predict(args) -> None:
             table[col] = pairs[col].to_numpy()
         table["image_primitive"] = pairs["image_primitive"].to_numpy()
         table["instruction_primitive"] = pairs["instruction_primitive"].to_numpy()
-        out = root / "counterfactual" / f"{spec['name']}.parquet"
+        out = layout.counterfactual_file(spec["name"], args.out_root)
         write_parquet(out, table, metadata=meta)
 
 
@@ -145,9 +146,9 @@ def _salt(split: str) -> int:
 def cmd_predict_rules(args) -> None:
     planner = api.load_planner({"name": args.kind, "kind": args.kind}, None, args.adapters_dir)
     for split in args.splits:
-        frame = scorable(read_split(Path(args.splits_dir) / f"{split}.parquet"))
+        frame = scorable(read_split(layout.split_file(split, args.splits_dir)))
         texts = planner.predict([None] * len(frame), list(frame["instruction"]))
-        out = Path(args.out_root) / "predictions" / args.kind / f"{split}.parquet"
+        out = layout.prediction_file(args.kind, split, args.out_root)
         write_parquet(
             out, parsed_table(frame["record_id"], texts), {"planner": {"kind": args.kind}}
         )
