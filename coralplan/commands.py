@@ -21,7 +21,8 @@ from coralplan.runtime import pin_threads
 LOG_FORMAT = "%(asctime)s %(name)s %(levelname)s %(message)s"
 
 
-def _job_config(text: str) -> dict:
+def json_object(text: str) -> dict:
+    """argparse type of a JSON-object argument (`--config-json`, `--train-json`, ...)."""
     try:
         value = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -59,13 +60,20 @@ class Commands:
         func: Callable[[argparse.Namespace], None],
         help: str | None = None,
         config: bool = False,
+        required: Sequence[str] = (),
+        many: Sequence[str] = (),
     ) -> argparse.ArgumentParser:
+        """A command; `required` options take one value, `many` one or more (paths)."""
         command = self._sub.add_parser(name, help=help, parents=[self._threads])
+        for option in required:
+            command.add_argument(f"--{option}", required=True)
+        for option in many:
+            command.add_argument(f"--{option}", nargs="+", required=True)
         if config:
             command.add_argument(
                 "--config-json",
                 dest="config",
-                type=_job_config,
+                type=json_object,
                 required=True,
                 help="the config values this job reads (JSON object)",
             )

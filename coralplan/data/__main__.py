@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 from pathlib import Path
 
 from coralplan import layout, vocab
+from coralplan.commands import Commands
 from coralplan.data import dhash, records, splits
 from coralplan.data.generator import generate
 from coralplan.io import read_parquet, write_parquet, write_text
 from coralplan.provenance import provenance
-from coralplan.runtime import pin_threads
 from coralplan.tables import Table, fmt_pct, write_table
 
 log = logging.getLogger("coralplan.data")
@@ -21,7 +20,7 @@ DEV_TEST_PAIRS = (("train", "test"), ("val", "test"))
 
 
 def cmd_records(args: argparse.Namespace) -> None:
-    cfg = json.loads(args.config_json)
+    cfg = args.config
     out_dir = Path(args.out_dir)
     if cfg["source"] == "release":
         table = records.load_release(
@@ -38,7 +37,7 @@ def cmd_records(args: argparse.Namespace) -> None:
 
 
 def cmd_splits(args: argparse.Namespace) -> None:
-    cfg = json.loads(args.config_json)
+    cfg = args.config
     out_dir = Path(args.out_dir)
     table = read_parquet(args.records)
     parts, excluded = splits.make_splits(table, cfg["split"])
@@ -69,7 +68,7 @@ def _split_table(summary) -> Table:
 
 
 def cmd_dhash(args: argparse.Namespace) -> None:
-    cfg = json.loads(args.config_json)
+    cfg = args.config
     data_root = Path(args.data_root)
     out_dir = Path(args.out_dir)
     frames = [read_parquet(layout.split_file(name, args.splits_dir)) for name in splits.SPLITS]
@@ -130,36 +129,24 @@ def cmd_dhash(args: argparse.Namespace) -> None:
     write_table(out_dir / "dhash_report", table, provenance({"data": cfg}))
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m coralplan.data")
-    parser.add_argument("--threads", type=int, default=1)
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("records", help="generate or load, validate and write the records")
-    p.add_argument("--config-json", required=True, help="the data section of the config")
-    p.add_argument("--out-dir", required=True)
-    p.set_defaults(func=cmd_records)
-    p = sub.add_parser("splits", help="wild screening and the balanced stratified split")
-    p.add_argument("--records", required=True)
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--out-dir", required=True)
-    p.set_defaults(func=cmd_splits)
-    p = sub.add_parser("dhash", help="dHash of the dev/test images and the near-duplicate check")
-    p.add_argument("--data-root", required=True)
-    p.add_argument("--splits-dir", required=True)
-    p.add_argument("--pretrain-corpus", help="pretraining corpus.parquet (images beside it)")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--out-dir", required=True)
-    p.set_defaults(func=cmd_dhash)
-    args = parser.parse_args(argv)
-    logging.basicConfig(
-        level=logging.INFO, format="%(asctime)s %(name)s %(message)s", stream=sys.stderr
-    )
-    pin_threads(args.threads)
-    try:
-        args.func(args)
-    except (records.RecordError, splits.SplitError) as exc:
-        raise SystemExit(f"error: {exc}") from None
-
+COMMANDS = Commands("data", expected=(records.RecordError, splits.SplitError))
+command = COMMANDS.add(
+    "records", cmd_records, "generate or load, validate and write the records", config=True
+)
+command.add_argument("--out-dir", required=True)
+command = COMMANDS.add(
+    "splits", cmd_splits, "wild screening and the balanced stratified split", config=True
+)
+command.add_argument("--records", required=True)
+command.add_argument("--out-dir", required=True)
+command = COMMANDS.add(
+    "dhash", cmd_dhash, "dHash of the dev/test images and the near-duplicate check", config=True
+)
+command.add_argument("--data-root", required=True)
+command.add_argument("--splits-dir", required=True)
+command.add_argument("--pretrain-corpus", help="pretraining corpus.parquet (images beside it)")
+command.add_argument("--out-dir", required=True)
+main = COMMANDS.main
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

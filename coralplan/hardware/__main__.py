@@ -8,6 +8,7 @@ import logging
 import sys
 from pathlib import Path
 
+from coralplan.commands import Commands
 from coralplan.hardware import targets, twin
 from coralplan.hardware.bag import BagSettings, inspect_recording
 from coralplan.hardware.logformat import HardwareLogError
@@ -16,7 +17,6 @@ from coralplan.hardware.paired import hardware_label, run_paired
 from coralplan.hardware.pairs import PairingError
 from coralplan.io import write_text
 from coralplan.provenance import provenance
-from coralplan.runtime import pin_threads
 from coralplan.tables import render_csv, render_md
 from coralplan.workflow import load_config
 
@@ -24,14 +24,14 @@ log = logging.getLogger("coralplan.hardware")
 
 
 def cmd_manifest(args: argparse.Namespace) -> None:
-    cfg = json.loads(args.config_json)
+    cfg = args.config
     manifest = targets.pair_manifest(cfg)
     write_text(args.out, manifest.to_csv(index=False, lineterminator="\n"))
     log.info("pair manifest: %d pairs", len(manifest))
 
 
 def cmd_merge(args: argparse.Namespace) -> None:
-    cfg = json.loads(args.config_json)
+    cfg = args.config
     report = merge_folder(args.folder, args.out, args.report, twin.merge_settings(cfg))
     log.info(
         "%s: %d frames, %d valid, excluded %s, missing masks %d",
@@ -41,7 +41,7 @@ def cmd_merge(args: argparse.Namespace) -> None:
 
 
 def cmd_merge_report(args: argparse.Namespace) -> None:
-    cfg = json.loads(args.config_json)
+    cfg = args.config
     reports = [json.loads(Path(p).read_text(encoding="utf-8")) for p in args.reports]
     label = hardware_label([r["platform"] for r in reports])
     table = merge_report_table(reports, args.unlabelled or [], label)
@@ -52,7 +52,7 @@ def cmd_merge_report(args: argparse.Namespace) -> None:
 
 
 def cmd_paired(args: argparse.Namespace) -> None:
-    cfg = json.loads(args.config_json)
+    cfg = args.config
     scores = run_paired(
         cfg, args.manifest, args.hw, args.sim, args.out_scores,
         args.out_table, args.out_agreement, args.out_kc,
@@ -61,13 +61,13 @@ def cmd_paired(args: argparse.Namespace) -> None:
 
 
 def cmd_frames(args: argparse.Namespace) -> None:
-    cfg = json.loads(args.config_json)
+    cfg = args.config
     table = twin.write_frames(cfg, Path(args.out_dir))
     log.info("%d initial frames in %s", len(table), args.out_dir)
 
 
 def cmd_plans(args: argparse.Namespace) -> None:
-    cfg = json.loads(args.config_json)
+    cfg = args.config
     plans = twin.plan_all(
         cfg, Path(args.frames_dir), Path(args.out), Path(args.base_dir), Path(args.adapters_dir)
     )
@@ -75,11 +75,11 @@ def cmd_plans(args: argparse.Namespace) -> None:
 
 
 def cmd_emulate(args: argparse.Namespace) -> None:
-    twin.emulate_pair(json.loads(args.config_json), args.pair_id, Path(args.out), Path(args.plans))
+    twin.emulate_pair(args.config, args.pair_id, Path(args.out), Path(args.plans))
 
 
 def cmd_simulate(args: argparse.Namespace) -> None:
-    cfg = json.loads(args.config_json)
+    cfg = args.config
     twin.simulate_counterpart(cfg, args.pair_id, Path(args.out), Path(args.plans))
 
 
@@ -91,75 +91,52 @@ def cmd_inspect(args: argparse.Namespace) -> None:
         raise SystemExit(1)
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m coralplan.hardware")
-    parser.add_argument("--threads", type=int, default=1)
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("manifest", help="write the 36-pair manifest")
-    p.add_argument("--config-json", required=True, help="what the job reads (targets.job_config)")
-    p.add_argument("--out", required=True)
-    p.set_defaults(func=cmd_manifest)
-    p = sub.add_parser("merge", help="merge one log folder into an episode log")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--folder", required=True)
-    p.add_argument("--out", required=True)
-    p.add_argument("--report", required=True)
-    p.set_defaults(func=cmd_merge)
-    p = sub.add_parser("merge-report", help="summarise the merge reports")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--reports", nargs="+", required=True)
-    p.add_argument("--unlabelled", nargs="*", default=[])
-    p.add_argument("--out-stem", required=True)
-    p.set_defaults(func=cmd_merge_report)
-    p = sub.add_parser("paired", help="paired scoring, Table IV and agreement")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--manifest", required=True)
-    p.add_argument("--hw", nargs="+", required=True)
-    p.add_argument("--sim", nargs="+", required=True)
-    p.add_argument("--out-scores", required=True)
-    p.add_argument("--out-table", required=True, help="stem of paired.{tex,md,csv}")
-    p.add_argument("--out-agreement", required=True, help="stem of paired_agreement.{md,csv}")
-    p.add_argument("--out-kc", required=True)
-    p.set_defaults(func=cmd_paired)
-    p = sub.add_parser("frames", help="initial on-board frames of every planned episode")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--out-dir", required=True)
-    p.set_defaults(func=cmd_frames)
-    p = sub.add_parser("plans", help="one batched planner run over the initial frames")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--frames-dir", required=True)
-    p.add_argument("--base-dir", required=True, help="the planner's base model folder")
-    p.add_argument("--adapters-dir", required=True, help="where its adapter or plan lies")
-    p.add_argument("--out", required=True)
-    p.set_defaults(func=cmd_plans)
-    p = sub.add_parser(
-        "inspect", help="topics, counts, duration, rate and gaps of a recording (bag or folder)"
-    )
-    p.add_argument("path", help="one recording: a ROS 2 bag folder or a log folder")
-    p.add_argument(
-        "--configfile", nargs="*", default=[], help="config overrides holding hardware.bag"
-    )
-    p.set_defaults(func=cmd_inspect)
-    for name, func, what in (
-        ("emulate", cmd_emulate, "emulated pool twin: write one log folder"),
-        ("simulate", cmd_simulate, "simulated counterpart of one pair"),
-    ):
-        p = sub.add_parser(name, help=what)
-        p.add_argument("--config-json", required=True)
-        p.add_argument("--pair-id", required=True)
-        p.add_argument("--plans", required=True)
-        p.add_argument("--out", required=True)
-        p.set_defaults(func=func)
-    args = parser.parse_args(argv)
-    logging.basicConfig(
-        level=logging.INFO, format="%(asctime)s %(name)s %(message)s", stream=sys.stderr
-    )
-    pin_threads(args.threads)
-    try:
-        args.func(args)
-    except (HardwareLogError, MergeError, PairingError) as exc:
-        raise SystemExit(f"error: {exc}") from None
-
+COMMANDS = Commands("hardware", expected=(HardwareLogError, MergeError, PairingError))
+command = COMMANDS.add("manifest", cmd_manifest, "write the 36-pair manifest", config=True)
+command.add_argument("--out", required=True)
+command = COMMANDS.add("merge", cmd_merge, "merge one log folder into an episode log", config=True)
+command.add_argument("--folder", required=True)
+command.add_argument("--out", required=True)
+command.add_argument("--report", required=True)
+command = COMMANDS.add("merge-report", cmd_merge_report, "summarise the merge reports", config=True)
+command.add_argument("--reports", nargs="+", required=True)
+command.add_argument("--unlabelled", nargs="*", default=[])
+command.add_argument("--out-stem", required=True)
+command = COMMANDS.add("paired", cmd_paired, "paired scoring, Table IV and agreement", config=True)
+command.add_argument("--manifest", required=True)
+command.add_argument("--hw", nargs="+", required=True)
+command.add_argument("--sim", nargs="+", required=True)
+command.add_argument("--out-scores", required=True)
+command.add_argument("--out-table", required=True, help="stem of paired.{tex,md,csv}")
+command.add_argument("--out-agreement", required=True, help="stem of paired_agreement.{md,csv}")
+command.add_argument("--out-kc", required=True)
+command = COMMANDS.add(
+    "frames", cmd_frames, "initial on-board frames of every planned episode", config=True
+)
+command.add_argument("--out-dir", required=True)
+command = COMMANDS.add(
+    "plans", cmd_plans, "one batched planner run over the initial frames", config=True
+)
+command.add_argument("--frames-dir", required=True)
+command.add_argument("--base-dir", required=True, help="the planner's base model folder")
+command.add_argument("--adapters-dir", required=True, help="where its adapter or plan lies")
+command.add_argument("--out", required=True)
+command = COMMANDS.add(
+    "inspect", cmd_inspect, "topics, counts, duration, rate and gaps of a recording (bag or folder)"
+)
+command.add_argument("path", help="one recording: a ROS 2 bag folder or a log folder")
+command.add_argument(
+    "--configfile", nargs="*", default=[], help="config overrides holding hardware.bag"
+)
+for name, func, what in (
+    ("emulate", cmd_emulate, "emulated pool twin: write one log folder"),
+    ("simulate", cmd_simulate, "simulated counterpart of one pair"),
+):
+    command = COMMANDS.add(name, func, what, config=True)
+    command.add_argument("--pair-id", required=True)
+    command.add_argument("--plans", required=True)
+    command.add_argument("--out", required=True)
+main = COMMANDS.main
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import sys
 from pathlib import Path
 
 from coralplan import layout
+from coralplan.commands import Commands, json_object, threads
 from coralplan.io import atomic_dir, read_parquet, write_json, write_parquet
 from coralplan.planner import api
 from coralplan.planner.controls import majority_plan
@@ -32,16 +32,16 @@ log = logging.getLogger("coralplan.planner")
 
 
 def _threads(args) -> None:
-    pin_threads(args.threads)
+    pin_threads(threads(args))
     import torch
 
-    pin_threads(args.threads)  # now torch is imported, pin it too
+    pin_threads(threads(args))  # now torch is imported, pin it too
     torch.use_deterministic_algorithms(True, warn_only=True)
 
 
 def cmd_pretrain_data(args) -> None:
     _threads(args)
-    cfg = json.loads(args.pretrain_json)
+    cfg = args.pretrain_json
     frame = write_corpus(cfg, args.out_dir)
     log.info("pretraining corpus: %s", frame["kind"].value_counts().to_dict())
 
@@ -49,8 +49,8 @@ def cmd_pretrain_data(args) -> None:
 def cmd_pretrain(args) -> None:
     """The tiny base: tokenizer on the pretraining corpus, random init, pretraining."""
     _threads(args)
-    sizes = json.loads(args.sizes_json)
-    cfg = json.loads(args.pretrain_json)
+    sizes = args.sizes_json
+    cfg = args.pretrain_json
     corpus = read_parquet(args.corpus)
     root = Path(args.corpus).parent
     out = Path(args.out_dir)
@@ -76,13 +76,13 @@ def cmd_majority(args) -> None:
 def cmd_train(args) -> None:
     _threads(args)
     records = training_records(read_split(args.train), read_split(args.physical))
-    train_cfg = json.loads(args.train_json)
-    lora_cfg = json.loads(args.lora_json)
+    train_cfg = args.train_json
+    lora_cfg = args.lora_json
     resolved = {
         "base": args.base_dir,
         "train": train_cfg,
         "lora": lora_cfg,
-        "threads": args.threads,
+        "threads": threads(args),
         "training_records": int(len(records)),
     }
     train_adapter(
@@ -101,7 +101,7 @@ def cmd_train(args) -> None:
 def cmd_predict(args) -> None:
     """All predictions of one adapter: its splits, shuffles (full) and probes."""
     _threads(args)
-    infer = json.loads(args.infer_json)
+    infer = args.infer_json
     spec = {"name": adapter_name(args.setting, args.seed), "kind": "adapter"}
     spec.update(setting=args.setting, seed=args.seed)
     planner = api.load_planner(
@@ -155,11 +155,11 @@ def cmd_predict_rules(args) -> None:
 
 
 def cmd_score(args) -> None:
-    score_all(json.loads(args.config_json), args.splits_dir, args.out_root, args.out)
+    score_all(args.config, args.splits_dir, args.out_root, args.out)
 
 
 def cmd_table(args) -> None:
-    write_planning_table(args.scores, args.stem, json.loads(args.config_json))
+    write_planning_table(args.scores, args.stem, args.config)
 
 
 def cmd_diagnostics(args) -> None:
@@ -171,97 +171,76 @@ def cmd_diagnostics(args) -> None:
         base_dir=args.base_dir,
         tiny_seed=args.tiny_seed,
         stem=args.stem,
-        config=json.loads(args.config_json),
+        config=args.config,
     )
 
 
 def cmd_counterfactual(args) -> None:
-    write_counterfactual_table(args.inputs, args.stem, json.loads(args.config_json))
+    write_counterfactual_table(args.inputs, args.stem, args.config)
 
 
-def main(argv: list[str] | None = None) -> None:
-    logging.basicConfig(
-        level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(name)s %(message)s"
-    )
-    parser = argparse.ArgumentParser(prog="python -m coralplan.planner")
-    parser.add_argument("--threads", type=int, default=1)
-    sub = parser.add_subparsers(dest="command", required=True)
+COMMANDS = Commands("planner")
 
-    p = sub.add_parser("pretrain-data", help="render and write the pretraining corpus")
-    p.add_argument("--pretrain-json", required=True)
-    p.add_argument("--out-dir", required=True)
-    p.set_defaults(func=cmd_pretrain_data)
+p = COMMANDS.add("pretrain-data", cmd_pretrain_data, "render and write the pretraining corpus")
+p.add_argument("--pretrain-json", type=json_object, required=True)
+p.add_argument("--out-dir", required=True)
 
-    p = sub.add_parser("pretrain", help="build and pretrain the tiny Qwen2.5-VL base")
-    p.add_argument("--corpus", required=True)
-    p.add_argument("--sizes-json", required=True)
-    p.add_argument("--pretrain-json", required=True)
-    p.add_argument("--out-dir", required=True)
-    p.set_defaults(func=cmd_pretrain)
+p = COMMANDS.add("pretrain", cmd_pretrain, "build and pretrain the tiny Qwen2.5-VL base")
+p.add_argument("--corpus", required=True)
+p.add_argument("--sizes-json", type=json_object, required=True)
+p.add_argument("--pretrain-json", type=json_object, required=True)
+p.add_argument("--out-dir", required=True)
 
-    p = sub.add_parser("majority", help="per-slot majority plan of the training split")
-    p.add_argument("--train", required=True)
-    p.add_argument("--out", required=True)
-    p.set_defaults(func=cmd_majority)
+p = COMMANDS.add("majority", cmd_majority, "per-slot majority plan of the training split")
+p.add_argument("--train", required=True)
+p.add_argument("--out", required=True)
 
-    p = sub.add_parser("train", help="LoRA adapter of one setting and seed")
-    for name in ("--base-dir", "--train", "--physical", "--data-root", "--setting"):
-        p.add_argument(name, required=True)
-    p.add_argument("--seed", type=int, required=True)
-    p.add_argument("--train-json", required=True)
-    p.add_argument("--lora-json", required=True)
-    p.add_argument("--out-dir", required=True)
-    p.set_defaults(func=cmd_train)
+p = COMMANDS.add("train", cmd_train, "LoRA adapter of one setting and seed")
+for name in ("--base-dir", "--train", "--physical", "--data-root", "--setting"):
+    p.add_argument(name, required=True)
+p.add_argument("--seed", type=int, required=True)
+p.add_argument("--train-json", type=json_object, required=True)
+p.add_argument("--lora-json", type=json_object, required=True)
+p.add_argument("--out-dir", required=True)
 
-    p = sub.add_parser("predict", help="predictions, shuffles and probes of one adapter")
-    for name in ("--base-dir", "--adapters-dir", "--setting", "--splits-dir", "--data-root"):
-        p.add_argument(name, required=True)
-    p.add_argument("--seed", type=int, required=True)
-    p.add_argument("--splits", nargs="+", required=True)
-    p.add_argument("--shuffle-seeds", type=int, nargs="*", default=[])
-    p.add_argument("--counterfactual-split", default="")
-    p.add_argument("--counterfactual-seed", type=int, default=0)
-    p.add_argument("--infer-json", required=True)
-    p.add_argument("--out-root", required=True)
-    p.set_defaults(func=cmd_predict)
+p = COMMANDS.add("predict", cmd_predict, "predictions, shuffles and probes of one adapter")
+for name in ("--base-dir", "--adapters-dir", "--setting", "--splits-dir", "--data-root"):
+    p.add_argument(name, required=True)
+p.add_argument("--seed", type=int, required=True)
+p.add_argument("--splits", nargs="+", required=True)
+p.add_argument("--shuffle-seeds", type=int, nargs="*", default=[])
+p.add_argument("--counterfactual-split", default="")
+p.add_argument("--counterfactual-seed", type=int, default=0)
+p.add_argument("--infer-json", type=json_object, required=True)
+p.add_argument("--out-root", required=True)
 
-    p = sub.add_parser("predict-rules", help="majority / keyword predictions")
-    p.add_argument("--kind", choices=["majority", "keyword"], required=True)
-    p.add_argument("--adapters-dir", required=True)
-    p.add_argument("--splits-dir", required=True)
-    p.add_argument("--splits", nargs="+", required=True)
-    p.add_argument("--out-root", required=True)
-    p.set_defaults(func=cmd_predict_rules)
+p = COMMANDS.add("predict-rules", cmd_predict_rules, "majority / keyword predictions")
+p.add_argument("--kind", choices=["majority", "keyword"], required=True)
+p.add_argument("--adapters-dir", required=True)
+p.add_argument("--splits-dir", required=True)
+p.add_argument("--splits", nargs="+", required=True)
+p.add_argument("--out-root", required=True)
 
-    p = sub.add_parser("score", help="one scored Parquet of every model and split")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--splits-dir", required=True)
-    p.add_argument("--out-root", required=True)
-    p.add_argument("--out", required=True)
-    p.set_defaults(func=cmd_score)
+p = COMMANDS.add("score", cmd_score, "one scored Parquet of every model and split", config=True)
+p.add_argument("--splits-dir", required=True)
+p.add_argument("--out-root", required=True)
+p.add_argument("--out", required=True)
 
-    p = sub.add_parser("table", help="Table I from the scored Parquet")
-    p.add_argument("--scores", required=True)
-    p.add_argument("--stem", required=True)
-    p.add_argument("--config-json", required=True)
-    p.set_defaults(func=cmd_table)
+p = COMMANDS.add("table", cmd_table, "Table I from the scored Parquet", config=True)
+p.add_argument("--scores", required=True)
+p.add_argument("--stem", required=True)
 
-    p = sub.add_parser("diagnostics", help="per-slot accuracy, Exact ceiling, linear probes")
-    for name in ("--scores", "--splits-dir", "--data-root", "--base-dir", "--stem"):
-        p.add_argument(name, required=True)
-    p.add_argument("--tiny-seed", type=int, help="init seed of a tiny base (random-init probe)")
-    p.add_argument("--config-json", required=True)
-    p.set_defaults(func=cmd_diagnostics)
+p = COMMANDS.add(
+    "diagnostics", cmd_diagnostics, "per-slot accuracy, Exact ceiling, linear probes", config=True
+)
+for name in ("--scores", "--splits-dir", "--data-root", "--base-dir", "--stem"):
+    p.add_argument(name, required=True)
+p.add_argument("--tiny-seed", type=int, help="init seed of a tiny base (random-init probe)")
 
-    p = sub.add_parser("counterfactual", help="counterfactual probe table")
-    p.add_argument("--inputs", nargs="+", required=True)
-    p.add_argument("--stem", required=True)
-    p.add_argument("--config-json", required=True)
-    p.set_defaults(func=cmd_counterfactual)
-
-    args = parser.parse_args(argv)
-    args.func(args)
-
+p = COMMANDS.add("counterfactual", cmd_counterfactual, "counterfactual probe table", config=True)
+p.add_argument("--inputs", nargs="+", required=True)
+p.add_argument("--stem", required=True)
+main = COMMANDS.main
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

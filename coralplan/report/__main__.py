@@ -3,21 +3,21 @@
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 from pathlib import Path
 
 import pandas as pd
 
+from coralplan.commands import Commands
 from coralplan.io import read_parquet, read_parquet_metadata
 from coralplan.provenance import provenance
 from coralplan.report import compare, figures
-from coralplan.runtime import pin_threads
 from coralplan.scoring.metrics import settings_by_tightness
 from coralplan.sim.scene import colony_footprints
 
 log = logging.getLogger("coralplan.report")
+pd.set_option("display.width", 160)
 
 
 def _key_path(item: str) -> tuple[str, str]:
@@ -28,7 +28,7 @@ def _key_path(item: str) -> tuple[str, str]:
 
 
 def cmd_compare(args: argparse.Namespace) -> None:
-    config = json.loads(args.config_json)
+    config = args.config
     scores = {}
     for item in args.scores:
         key, path = _key_path(item)
@@ -83,7 +83,7 @@ def _episode_log(episodes_dir: str, episode_id: str, key: str):
 
 
 def cmd_orbit(args: argparse.Namespace) -> None:
-    config = json.loads(args.config_json)
+    config = args.config
     min_span = config["scoring"]["orbit_min_span_deg"]
     scores = read_parquet(args.scores)
     episode_id = config["report"]["orbit_sweep"]["episode_id"] or figures.choose_orbit_episode(
@@ -96,7 +96,7 @@ def cmd_orbit(args: argparse.Namespace) -> None:
 
 
 def cmd_trajectories(args: argparse.Namespace) -> None:
-    config = json.loads(args.config_json)
+    config = args.config
     ids = config["report"]["trajectories"]["episode_ids"] or figures.choose_trajectory_episodes(
         read_parquet(args.scores)
     )
@@ -113,7 +113,7 @@ def cmd_trajectories(args: argparse.Namespace) -> None:
 
 
 def cmd_kc(args: argparse.Namespace) -> None:
-    config = json.loads(args.config_json)
+    config = args.config
     cohorts = compare.split_paired(read_parquet(args.paired))
     fig = figures.kc_panel(
         cohorts["paired_sim"], cohorts["paired_hardware"], _hardware_label(args.paired)
@@ -122,7 +122,7 @@ def cmd_kc(args: argparse.Namespace) -> None:
 
 
 def cmd_sensitivity(args: argparse.Namespace) -> None:
-    config = json.loads(args.config_json)
+    config = args.config
     scores = dict(_key_path(item) for item in args.scores)
     order = settings_by_tightness(config["scoring"]["settings"])
     frames = {s: read_parquet(scores[s]) for s in order}
@@ -131,13 +131,13 @@ def cmd_sensitivity(args: argparse.Namespace) -> None:
 
 
 def cmd_conditions(args: argparse.Namespace) -> None:
-    config = json.loads(args.config_json)
+    config = args.config
     fig = figures.completion_by_condition(read_parquet(args.scores))
     _save(fig, args, config)
 
 
 def cmd_confusion(args: argparse.Namespace) -> None:
-    config = json.loads(args.config_json)
+    config = args.config
     cfg = config["report"]["confusion"]
     if not (len(args.predictions) == len(args.references) == len(cfg["splits"])):
         raise SystemExit("need one --predictions and one --references per report.confusion.splits")
@@ -157,72 +157,57 @@ def cmd_confusion(args: argparse.Namespace) -> None:
     _save(fig, args, config)
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m coralplan.report")
-    parser.add_argument("--threads", type=int, default=1)
-    sub = parser.add_subparsers(dest="command", required=True)
+COMMANDS = Commands("report")
+p = COMMANDS.add("compare", cmd_compare, "reproduced vs published numbers and claims", config=True)
+p.add_argument("--published", default=None, help="default resources/paper/published.yaml")
+p.add_argument("--scores", action="append", default=[], help="COHORT:SETTING=PATH")
+p.add_argument("--paired", default=None, help="hardware stage per-pair scores")
+p.add_argument("--planner", default=None, help="results/planner/scores.parquet")
+p.add_argument("--splits-dir", default=None)
+p.add_argument("--records", default=None)
+p.add_argument("--dhash", default=None)
+p.add_argument("--out-md", required=True)
+p.add_argument("--out-csv", required=True)
 
-    p = sub.add_parser("compare", help="reproduced vs published numbers and claims")
-    p.add_argument("--config-json", required=True, help="the resolved config")
-    p.add_argument("--published", default=None, help="default resources/paper/published.yaml")
-    p.add_argument("--scores", action="append", default=[], help="COHORT:SETTING=PATH")
-    p.add_argument("--paired", default=None, help="hardware stage per-pair scores")
-    p.add_argument("--planner", default=None, help="results/planner/scores.parquet")
-    p.add_argument("--splits-dir", default=None)
-    p.add_argument("--records", default=None)
-    p.add_argument("--dhash", default=None)
-    p.add_argument("--out-md", required=True)
-    p.add_argument("--out-csv", required=True)
-    p.set_defaults(func=cmd_compare)
+p = COMMANDS.add("fig-orbit", cmd_orbit, "orbit sweep of one episode vs the criterion", config=True)
+p.add_argument("--scores", required=True, help="factorial scores, main setting")
+p.add_argument("--episodes-dir", required=True)
+p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
 
-    p = sub.add_parser("fig-orbit", help="orbit sweep of one episode vs the criterion")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--scores", required=True, help="factorial scores, main setting")
-    p.add_argument("--episodes-dir", required=True)
-    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
-    p.set_defaults(func=cmd_orbit)
+p = COMMANDS.add(
+    "fig-trajectories",
+    cmd_trajectories,
+    "top-down paths of a few episodes in the tank",
+    config=True,
+)
+p.add_argument("--scores", required=True, help="factorial scores, main setting")
+p.add_argument("--episodes-dir", required=True)
+p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
 
-    p = sub.add_parser("fig-trajectories", help="top-down paths of a few episodes in the tank")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--scores", required=True, help="factorial scores, main setting")
-    p.add_argument("--episodes-dir", required=True)
-    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
-    p.set_defaults(func=cmd_trajectories)
+p = COMMANDS.add("fig-kc", cmd_kc, "K/C 2x2 panel, simulation and hardware", config=True)
+p.add_argument("--paired", required=True)
+p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
 
-    p = sub.add_parser("fig-kc", help="K/C 2x2 panel, simulation and hardware")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--paired", required=True)
-    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
-    p.set_defaults(func=cmd_kc)
+p = COMMANDS.add(
+    "fig-sensitivity", cmd_sensitivity, "observation completion per setting", config=True
+)
+p.add_argument("--scores", action="append", required=True, help="SETTING=PATH")
+p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
 
-    p = sub.add_parser("fig-sensitivity", help="observation completion per setting")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--scores", action="append", required=True, help="SETTING=PATH")
-    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
-    p.set_defaults(func=cmd_sensitivity)
+p = COMMANDS.add(
+    "fig-conditions", cmd_conditions, "completion by target and condition", config=True
+)
+p.add_argument("--scores", required=True)
+p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
 
-    p = sub.add_parser("fig-conditions", help="completion by target and condition")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--scores", required=True)
-    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
-    p.set_defaults(func=cmd_conditions)
+p = COMMANDS.add(
+    "fig-confusion", cmd_confusion, "primitive confusion matrix of one model", config=True
+)
+p.add_argument("--predictions", nargs="+", required=True)
+p.add_argument("--references", nargs="+", required=True)
+p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
 
-    p = sub.add_parser("fig-confusion", help="primitive confusion matrix of one model")
-    p.add_argument("--config-json", required=True)
-    p.add_argument("--predictions", nargs="+", required=True)
-    p.add_argument("--references", nargs="+", required=True)
-    p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
-    p.set_defaults(func=cmd_confusion)
-
-    args = parser.parse_args(argv)
-    logging.basicConfig(
-        level=logging.WARNING, stream=sys.stderr, format="%(levelname)s %(message)s"
-    )
-    log.setLevel(logging.INFO)  # ours only: fontTools logs every PDF font subset at INFO
-    pin_threads(args.threads)
-    pd.set_option("display.width", 160)
-    args.func(args)
-
+main = COMMANDS.main
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -13,17 +13,15 @@ logs are read, never written. Every command takes its job's config as JSON
 
 from __future__ import annotations
 
-import argparse
-import json
 import logging
 import sys
 from pathlib import Path
 
 import pandas as pd
 
+from coralplan.commands import Commands
 from coralplan.io import read_parquet, write_parquet
 from coralplan.provenance import provenance
-from coralplan.runtime import pin_threads
 from coralplan.scoring import rescore
 from coralplan.scoring.metrics import Criteria
 from coralplan.tables import write_table
@@ -31,14 +29,8 @@ from coralplan.tables import write_table
 log = logging.getLogger("coralplan.scoring")
 
 
-def _config(args) -> dict:
-    return json.loads(args.config_json)
-
-
 def cmd_score(args) -> None:
-    config = _config(args)
-    # The job's thread budget: --threads (the rule's `threads`), else threads_per_job.
-    pin_threads(int(args.threads or config.get("threads_per_job", 1)))
+    config = args.config
     episodes = [rescore.load_episode(p) for p in args.logs]
     labelled, unlabelled = rescore.split_labelled(episodes)
     crit = Criteria.from_config(config["scoring"], args.setting)
@@ -53,7 +45,7 @@ def cmd_score(args) -> None:
 
 def cmd_unlabelled(args) -> None:
     """List the unlabelled recordings that every analysis excludes."""
-    config = _config(args)
+    config = args.config
     _, unlabelled = rescore.split_labelled(rescore.load_episode(p) for p in args.logs)
     prov = provenance(config, note="unlabelled recordings: excluded from all analyses")
     rescore.write_csv(args.out, rescore.unlabelled_listing(unlabelled), prov)
@@ -61,7 +53,7 @@ def cmd_unlabelled(args) -> None:
 
 
 def cmd_table_exec(args) -> None:
-    config = _config(args)
+    config = args.config
     scores = read_parquet(args.scores)
     prov = provenance(config, source=args.scores, planner=args.planner)
     name = "exec" if not args.suffix else f"exec_{args.planner}"
@@ -72,7 +64,7 @@ def cmd_table_exec(args) -> None:
 
 def cmd_table_margins(args) -> None:
     """Execution margins of every cohort (its logs' `planner` metadata names it)."""
-    config = _config(args)
+    config = args.config
     by_planner: dict[str, list] = {p: [] for p in args.planners}
     for path in args.logs:
         ep = rescore.load_episode(path)
@@ -93,7 +85,7 @@ def cmd_table_margins(args) -> None:
 
 
 def cmd_table_sens(args) -> None:
-    config = _config(args)
+    config = args.config
     settings = config["scoring"]["settings"]
     # Rows in the order of --scores (config order; the JSON config is key-sorted).
     per = {Path(p).stem: read_parquet(p) for p in args.scores}
@@ -109,37 +101,32 @@ def cmd_table_sens(args) -> None:
     rescore.write_csv(args.sweep, sweep, prov)
 
 
-def main(argv: list[str] | None = None) -> int:
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    ap = argparse.ArgumentParser(prog="python -m coralplan.scoring")
-    sub = ap.add_subparsers(dest="command", required=True)
-
-    def add(name, fn, *opts, many=()):
-        p = sub.add_parser(name)
-        p.add_argument("--config-json", required=True)
-        p.add_argument("--threads", type=int, default=None, help="thread budget of the job")
-        for o in opts:
-            p.add_argument(f"--{o}", required=True)
-        for o in many:
-            p.add_argument(f"--{o}", nargs="+", required=True)
-        p.set_defaults(fn=fn)
-        return p
-
-    add("score", cmd_score, "setting", "out", many=("logs",))
-    add("unlabelled", cmd_unlabelled, "out", many=("logs",))
-    p = add("table-exec", cmd_table_exec, "scores", "planner", "stem", "counts")
-    p.add_argument("--suffix", action="store_true", help="a non-default planner's table")
-    p.add_argument("--kind", default="", help="the planner's kind (reference: executor only)")
-    add("table-margins", cmd_table_margins, "stem", many=("planners", "logs"))
-    add("table-sens", cmd_table_sens, "stem", "groups", "grid", "sweep", many=("scores", "logs"))
-    args = ap.parse_args(argv)
-    try:
-        args.fn(args)
-    except Exception as exc:  # one clear line in the job log, then the traceback
-        log.error("%s failed: %s", args.command, exc)
-        raise
-    return 0
-
+COMMANDS = Commands("scoring")
+COMMANDS.add("score", cmd_score, config=True, required=("setting", "out"), many=("logs",))
+COMMANDS.add("unlabelled", cmd_unlabelled, config=True, required=("out",), many=("logs",))
+command = COMMANDS.add(
+    "table-exec",
+    cmd_table_exec,
+    config=True,
+    required=("scores", "planner", "stem", "counts"),
+)
+command.add_argument("--suffix", action="store_true", help="a non-default planner's table")
+command.add_argument("--kind", default="", help="the planner's kind (reference: executor only)")
+COMMANDS.add(
+    "table-margins",
+    cmd_table_margins,
+    config=True,
+    required=("stem",),
+    many=("planners", "logs"),
+)
+COMMANDS.add(
+    "table-sens",
+    cmd_table_sens,
+    config=True,
+    required=("stem", "groups", "grid", "sweep"),
+    many=("scores", "logs"),
+)
+main = COMMANDS.main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,7 +1,8 @@
 """Entry points of the sim stage: `python -m coralplan.sim <command> ...`.
 
-Every command takes the resolved config as JSON (`--config-json`, the Snakefile
-passes the validated config) so a job never re-reads config files.
+Every command but `plans` takes the config values its job reads as JSON
+(`--config-json`, built by coralplan.sim.targets), so a job never re-reads
+config files; `plans` reads only its planner's spec and inference options.
 
   scene      write the MJCF pool scene
   manifest   write the episode manifest (+ the list of unlabelled recordings)
@@ -16,16 +17,14 @@ The frozen logs are scored by the scoring stage (`python -m coralplan.scoring`).
 
 from __future__ import annotations
 
-import argparse
-import json
 import logging
-import os
 import sys
 import time
 from pathlib import Path
 
 import cv2
 
+from coralplan.commands import Commands, json_object, threads
 from coralplan.io import atomic_path, read_parquet, write_parquet, write_text
 from coralplan.planner.api import load_planner
 from coralplan.runtime import pin_threads
@@ -35,36 +34,20 @@ from coralplan.sim.manifest import build_manifest
 from coralplan.sim.scene import build_mjcf
 
 log = logging.getLogger("coralplan.sim")
-_ARGS = argparse.Namespace(threads=None)
-
-
-def _config(args) -> dict:
-    return json.loads(args.config_json)
-
-
-def _threads(config: dict) -> int:
-    """The job's thread budget: --threads (the rule's `threads`), else threads_per_job."""
-    return int(_ARGS.threads or config.get("threads_per_job", 1))
-
-
-def _pin(config: dict) -> None:
-    pin_threads(_threads(config))
-    os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def cmd_scene(args) -> None:
-    write_text(args.out, build_mjcf(_config(args)["sim"]))
+    write_text(args.out, build_mjcf(args.config["sim"]))
 
 
 def cmd_manifest(args) -> None:
-    df = build_manifest(_config(args)["sim"])
+    df = build_manifest(args.config["sim"])
     write_parquet(args.out, df, metadata={"manifest": {"n": len(df)}})
     log.info("%d episodes (%d labelled)", len(df), int(df["labelled"].sum()))
 
 
 def cmd_frames(args) -> None:
-    config = _config(args)
-    _pin(config)
+    config = args.config
     man = read_parquet(args.manifest)
     pool = PoolSim(config["sim"], Path(args.scene).read_text(encoding="utf-8"))
     out = Path(args.out_dir)
@@ -80,16 +63,14 @@ def cmd_frames(args) -> None:
 
 
 def cmd_plans(args) -> None:
-    config = _config(args)
-    _pin(config)
-    spec = json.loads(args.spec_json)
+    spec = args.spec_json
     if spec["kind"] == plan_mod.KIND:  # executor-only cohort: no model, no frames
         plans = plan_mod.reference_plans(read_parquet(args.manifest))
         write_parquet(args.out, plans, metadata={"planner": spec})
         log.info("%s: %d reference plans, %d executable", spec["name"], len(plans),
                  int(plans.executable.sum()))  # fmt: skip
         return
-    infer = json.loads(args.infer_json)
+    infer = args.infer_json
     planner = load_planner(
         spec,
         args.base_dir,
@@ -97,7 +78,7 @@ def cmd_plans(args) -> None:
         **infer,
     )
 
-    pin_threads(_threads(config))  # torch may be imported now
+    pin_threads(threads(args))  # torch may be imported now
     plans = plan_mod.run_planner(planner, read_parquet(args.manifest), args.frames_dir)
     write_parquet(args.out, plans, metadata={"planner": spec})
     log.info("%s: %d plans, %d executable", spec["name"], len(plans), int(plans.executable.sum()))
@@ -135,64 +116,44 @@ def run_episodes(config: dict, args, episode_ids: list[str], outs: list[str]) ->
 
 
 def cmd_episode(args) -> None:
-    config = _config(args)
-    _pin(config)
+    config = args.config
     run_episodes(config, args, [args.episode], [args.out])
 
 
 def cmd_episodes(args) -> None:
     """A batch of episodes (one planner, one target, one reference primitive)."""
-    config = _config(args)
-    _pin(config)
+    config = args.config
     ids = list(args.episodes)
     if len(set(ids)) != len(ids):
         raise ValueError(f"--episodes repeats an episode: {ids}")
     run_episodes(config, args, ids, [str(Path(args.out_dir) / f"{e}.parquet") for e in ids])
 
 
-def main(argv: list[str] | None = None) -> int:
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    ap = argparse.ArgumentParser(prog="python -m coralplan.sim")
-    sub = ap.add_subparsers(dest="command", required=True)
-
-    def add(name, fn, *opts, many=()):
-        p = sub.add_parser(name)
-        p.add_argument("--config-json", required=True)
-        p.add_argument("--threads", type=int, default=None, help="thread budget of the job")
-        for o in opts:
-            p.add_argument(f"--{o}", required=True)
-        for o in many:
-            p.add_argument(f"--{o}", nargs="+", required=True)
-        p.set_defaults(fn=fn)
-        return p
-
-    add("scene", cmd_scene, "out")
-    add("manifest", cmd_manifest, "out")
-    add("frames", cmd_frames, "manifest", "scene", "out-dir")
-    add(
-        "plans",
-        cmd_plans,
-        "manifest",
-        "frames-dir",
-        "spec-json",
-        "infer-json",
-        "base-dir",
-        "adapters-dir",
-        "out",
-    )
-    add("episode", cmd_episode, "manifest", "scene", "plans", "episode", "planner", "out")
-    add("episodes", cmd_episodes, "manifest", "scene", "plans", "planner", "out-dir",
-        many=("episodes",))  # fmt: skip
-    args = ap.parse_args(argv)
-    global _ARGS
-    _ARGS = args
-    try:
-        args.fn(args)
-    except Exception as exc:  # one clear line in the job log, then the traceback
-        log.error("%s failed: %s", args.command, exc)
-        raise
-    return 0
-
+COMMANDS = Commands("sim")
+COMMANDS.add("scene", cmd_scene, config=True, required=("out",))
+COMMANDS.add("manifest", cmd_manifest, config=True, required=("out",))
+COMMANDS.add("frames", cmd_frames, config=True, required=("manifest", "scene", "out-dir"))
+command = COMMANDS.add(
+    "plans",
+    cmd_plans,
+    required=("manifest", "frames-dir", "base-dir", "adapters-dir", "out"),
+)
+command.add_argument("--spec-json", type=json_object, required=True)
+command.add_argument("--infer-json", type=json_object, required=True)
+COMMANDS.add(
+    "episode",
+    cmd_episode,
+    config=True,
+    required=("manifest", "scene", "plans", "episode", "planner", "out"),
+)
+COMMANDS.add(
+    "episodes",
+    cmd_episodes,
+    config=True,
+    required=("manifest", "scene", "plans", "planner", "out-dir"),
+    many=("episodes",),
+)
+main = COMMANDS.main
 
 if __name__ == "__main__":
     sys.exit(main())

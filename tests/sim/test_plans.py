@@ -65,7 +65,7 @@ def test_plans_command_writes_reference_plans_without_a_model(tmp_path):
     man_path, out = tmp_path / "manifest.parquet", tmp_path / "plans.parquet"
     io.write_parquet(man_path, manifest.build_manifest(cfg["sim"]))
     spec = {"name": "reference", "kind": "reference", "setting": None, "seed": None}
-    main(["plans", "--config-json", json.dumps(cfg), "--manifest", str(man_path),
+    main(["plans", "--manifest", str(man_path),
           "--frames-dir", str(tmp_path / "no-frames"), "--spec-json", json.dumps(spec),
           "--infer-json", "{}", "--base-dir", "none", "--adapters-dir", "none",
           "--out", str(out)])  # fmt: skip

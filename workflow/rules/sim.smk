@@ -104,14 +104,13 @@ rule sim_plans:
         mem_mb=4000,
         runtime=30,
     params:
-        cfg=S_EPISODE_CFG,
         spec=lambda w: json.dumps(ST.planner_spec(config, w.planner), sort_keys=True),
         infer=S_INFER,
         frames_dir=lambda w, input: os.path.dirname(input.frames[0]),
         base=S_PT.base_dir(config),
         adapters=L.ADAPTERS_DIR,
     shell:
-        "python -m coralplan.sim plans --threads {threads} --config-json {params.cfg:q} --manifest {input.manifest}"
+        "python -m coralplan.sim plans --threads {threads} --manifest {input.manifest}"
         " --frames-dir {params.frames_dir} --spec-json {params.spec:q} --infer-json {params.infer:q} --base-dir {params.base}"
         " --adapters-dir {params.adapters} --out {output} > {log} 2>&1"
 
