@@ -59,14 +59,14 @@ def main() -> None:
 
     from coralplan import layout
     from coralplan.hardware import targets, twin
-    from coralplan.hardware.merge import merge_folder
+    from coralplan.hardware.merge import MergeSettings, merge_folder
     from coralplan.hardware.paired import score_pairs
     from coralplan.planner import targets as planner_targets
     from coralplan.scoring.metrics import Criteria
 
     manifest = targets.pair_manifest(config)
     pair_ids = manifest["pair_id"].tolist()[: args.pairs]
-    settings = twin.merge_settings(config)
+    settings = MergeSettings.from_config(config)
     t_twin, t_merge, frames, samples = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

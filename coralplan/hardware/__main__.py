@@ -12,7 +12,7 @@ from coralplan.commands import Commands
 from coralplan.hardware import targets, twin
 from coralplan.hardware.bag import BagSettings, inspect_recording
 from coralplan.hardware.logformat import HardwareLogError
-from coralplan.hardware.merge import MergeError, merge_folder, merge_report_table
+from coralplan.hardware.merge import MergeError, MergeSettings, merge_folder, merge_report_table
 from coralplan.hardware.paired import hardware_label, run_paired
 from coralplan.hardware.pairs import PairingError
 from coralplan.io import write_text
@@ -32,7 +32,7 @@ def cmd_manifest(args: argparse.Namespace) -> None:
 
 def cmd_merge(args: argparse.Namespace) -> None:
     cfg = args.config
-    report = merge_folder(args.folder, args.out, args.report, twin.merge_settings(cfg))
+    report = merge_folder(args.folder, args.out, args.report, MergeSettings.from_config(cfg))
     log.info(
         "%s: %d frames, %d valid, excluded %s, missing masks %d",
         report["episode_id"], report["n_frames"], report["n_valid"],

@@ -12,6 +12,7 @@ shared `coralplan.scoring` ones, applied later by the scoring stage.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -70,6 +71,19 @@ class MergeSettings:
     max_sync_spread_s: float = 0.005  # sync events disagreeing by more than this: error
     ref_supersample: int = 1  # the simulator's sim.camera.ref_supersample
     bag: BagSettings = BagSettings()  # topic map of bag recordings
+
+    @classmethod
+    def from_config(cls, config: Mapping[str, Any]) -> MergeSettings:
+        """Sync tolerances, the topic map and the simulator's frame rules (the
+        same frame selection on both platforms)."""
+        sync = config["hardware"]["sync"]
+        return cls(
+            sync_tolerance_s=sync["tolerance_s"],
+            transient_s=float(config["sim"]["episode"]["transient_s"]),
+            max_sync_spread_s=sync["max_spread_s"],
+            ref_supersample=int(config["sim"]["camera"].get("ref_supersample", 1)),
+            bag=BagSettings.from_config(config["hardware"]),
+        )
 
 
 class MergeError(ValueError):

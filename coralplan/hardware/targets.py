@@ -167,7 +167,7 @@ def job_config(config: Mapping[str, Any], job: str) -> dict[str, Any]:
         # pairs.layout_id and the operator phrasings of each pair's task text.
         out["sim"] = {"layout": {"id": sim["layout"]["id"]}, "task_texts": sim["task_texts"]}
     elif job == "merge":
-        # The simulator's frame rules, the same on both platforms (twin.merge_settings).
+        # The simulator's frame rules, the same on both platforms (merge.MergeSettings.from_config).
         out["sim"] = {
             "episode": {"transient_s": sim["episode"]["transient_s"]},
             "camera": {"ref_supersample": sim["camera"]["ref_supersample"]},

@@ -49,7 +49,7 @@ import numpy as np
 import pandas as pd
 
 from coralplan.hardware import logformat
-from coralplan.hardware.bag import BagSettings, read_recording, write_recording
+from coralplan.hardware.bag import read_recording, write_recording
 from coralplan.hardware.merge import MergeSettings, start_camera_in_target_frame
 from coralplan.hardware.projection import world_to_mocap
 from coralplan.hardware.targets import log_folder, pair_manifest, planner_spec, uses_real_logs
@@ -69,23 +69,6 @@ SYNC_STROBES_S = (0.1, 1.1, 2.1)  # sim times of the strobe flashes seen on both
 SYNC_STAMP_SD_S = 0.0003  # timestamp noise of one strobe on either clock
 # MuJoCo cameras look along -z with y up; the calibration file uses OpenCV axes.
 MUJOCO_TO_OPENCV_CAMERA = np.diag([1.0, -1.0, -1.0])
-
-
-def transient_s(config: Mapping[str, Any]) -> float:
-    """The simulator's frame-selection transient (the same rule on both platforms)."""
-    return float(config["sim"]["episode"]["transient_s"])
-
-
-def merge_settings(config: Mapping[str, Any]) -> MergeSettings:
-    """Merge settings from the config: sync tolerances and the simulator's frame rules."""
-    sync = config["hardware"]["sync"]
-    return MergeSettings(
-        sync_tolerance_s=sync["tolerance_s"],
-        transient_s=transient_s(config),
-        max_sync_spread_s=sync["max_spread_s"],
-        ref_supersample=int(config["sim"]["camera"].get("ref_supersample", 1)),
-        bag=BagSettings.from_config(config["hardware"]),
-    )
 
 
 def pair_row(config: Mapping[str, Any], pair_id: str) -> dict[str, Any]:
@@ -137,7 +120,7 @@ def counterpart_pool(config: Mapping[str, Any], pair: Mapping[str, Any]) -> sim_
     """
     pool = sim_episode.PoolSim(config["sim"])
     if uses_real_logs(config):
-        settings = merge_settings(config)
+        settings = MergeSettings.from_config(config)
         recording = read_recording(log_folder(config, pair["hw_episode_id"]), settings.bag)
         start_in_target = start_camera_in_target_frame(recording, settings)
         target_pose = pool.targets[pair["target"]].pose
@@ -462,9 +445,7 @@ def delayed_thrusters(
     sim: Mapping[str, Any], perturbation: Mapping[str, Any]
 ) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
     """The mission runner's actuation hook: latency in whole control ticks, gain errors."""
-    control_dt = (
-        max(1, int(round(1.0 / (sim["control_hz"] * sim["timestep_s"])))) * sim["timestep_s"]
-    )
+    control_dt = sim_episode.control_substeps(sim) * sim["timestep_s"]
     gains = np.asarray(perturbation["thruster_gain"])
     ticks = int(round(perturbation["latency_s"] / control_dt))
     in_flight = deque([np.zeros(len(gains))] * ticks)

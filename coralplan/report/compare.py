@@ -839,6 +839,5 @@ __all__ = [
     "measure",
     "planner_summary",
     "split_paired",
-    "split_paired",
     "write_comparison",
 ]

@@ -274,6 +274,11 @@ class Hooks:
     actuate: Any = None  # actuate(u) -> (u, per-thruster gain): the twin's latency/gains
 
 
+def control_substeps(sim: dict[str, Any]) -> int:
+    """Physics steps per control tick (`control_hz` at `timestep_s`, at least one)."""
+    return max(1, int(round(1.0 / (sim["control_hz"] * sim["timestep_s"]))))
+
+
 def run_mission(
     pool: PoolSim,
     traj: Trajectory,
@@ -300,7 +305,7 @@ def run_mission(
     sim = pool.sim
     mis, ep = sim["mission"], sim["episode"]
     dt_phys = sim["timestep_s"]
-    nsub = max(1, int(round(1.0 / (sim["control_hz"] * dt_phys))))
+    nsub = control_substeps(sim)
     dt = nsub * dt_phys
     n_cam = max(1, int(round(1.0 / (sim["camera"]["rate_hz"] * dt))))
     cam_offset = np.asarray(sim["camera"]["pos_m"], float)

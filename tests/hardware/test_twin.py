@@ -51,7 +51,9 @@ def test_twin_log_is_readable_and_merges(config, tmp_path):
     assert log.manifest["requested_primitive"] == "patch" and log.labelled
     assert log.mocap_rate_hz == pytest.approx(100.0)
     assert abs(log.calibration.dist_coeffs[0]) > 0  # lens distortion is emulated
-    table, meta, report = merge_log(log, MergeSettings(transient_s=twin.transient_s(config)))
+    table, meta, report = merge_log(
+        log, MergeSettings(transient_s=MergeSettings.from_config(config).transient_s)
+    )
     # The clock offset is recovered from the strobes within the sync tolerance.
     true_offset = log.episode["twin_perturbation"]["clock_offset_s"]
     assert report["clock"]["offset_s"] == pytest.approx(true_offset, abs=0.002)
@@ -148,7 +150,7 @@ def test_twin_writes_the_same_recording_as_a_bag(config, tmp_path):
     assert (tmp_path / "bag" / "hw-P001" / "hw-P001.mcap").is_file()
     reports = {}
     for kind in ("folder", "bag"):
-        settings = twin.merge_settings(as_bag if kind == "bag" else config)
+        settings = MergeSettings.from_config(as_bag if kind == "bag" else config)
         reports[kind] = merge_folder(
             tmp_path / kind / "hw-P001",
             tmp_path / f"{kind}.parquet",
