@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT
 from coralplan.report import compare, figures
 from coralplan.workflow import validate_config
 

@@ -11,6 +11,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+# What the package ships (resources/) and where the workflow lies.
+REPO_ROOT = Path(__file__).resolve().parent.parent
+RESOURCES = REPO_ROOT / "resources"
+
 RESULTS = "results"
 LOGS_DIR = f"{RESULTS}/logs"
 

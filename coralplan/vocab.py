@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from coralplan.paths import RESOURCES
+from coralplan.layout import RESOURCES
 
 PLAN_SLOTS = ("primitive", "view", "priority", "task_type")
 

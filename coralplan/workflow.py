@@ -15,8 +15,7 @@ from typing import Any
 import jsonschema
 import yaml
 
-from coralplan.layout import TWIN_LOGS_DIR
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT, TWIN_LOGS_DIR
 
 SCHEMA_DIR = REPO_ROOT / "workflow" / "schemas"
 

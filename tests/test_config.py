@@ -3,7 +3,7 @@ import copy
 import pytest
 import yaml
 
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT
 from coralplan.workflow import ConfigError, config_hash, validate_config
 
 

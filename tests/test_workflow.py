@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import pandas as pd
 import yaml
 
 from coralplan import vocab
-from coralplan.paths import RESOURCES
+from coralplan.layout import RESOURCES
 from coralplan.planner.parser import normalise_token, plan_to_json
 
 KEYWORD_RULES_PATH = RESOURCES / "planner" / "keyword_rules.yaml"

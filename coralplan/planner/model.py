@@ -24,7 +24,7 @@ import numpy as np
 import yaml
 
 from coralplan import vocab
-from coralplan.paths import RESOURCES
+from coralplan.layout import RESOURCES
 from coralplan.planner.parser import plan_to_json
 
 # torch is imported where it is used: it takes seconds, and the simulator, the twin and the

@@ -26,7 +26,7 @@ from typing import Any
 import yaml
 
 from coralplan import vocab
-from coralplan.paths import RESOURCES
+from coralplan.layout import RESOURCES
 
 SYNONYMS_PATH = RESOURCES / "planner" / "synonyms.yaml"
 MIN_ACCEPTED_FIELDS = 3

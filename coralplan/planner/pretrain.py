@@ -42,7 +42,7 @@ from coralplan.data.generator import SCENE_KINDS, sample_scene, write_png
 from coralplan.data.grammar import draw, pick
 from coralplan.data.render import World
 from coralplan.io import write_parquet
-from coralplan.paths import RESOURCES
+from coralplan.layout import RESOURCES
 from coralplan.planner.data import load_image
 from coralplan.planner.train import optimiser_step
 from coralplan.world.corals import POOL_TARGETS

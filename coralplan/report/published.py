@@ -15,7 +15,7 @@ from typing import Any
 
 import yaml
 
-from coralplan.paths import RESOURCES
+from coralplan.layout import RESOURCES
 from coralplan.tables import round_half_up as tables_round_half_up
 
 PUBLISHED_PATH = RESOURCES / "paper" / "published.yaml"

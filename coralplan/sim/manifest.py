@@ -23,7 +23,7 @@ import pandas as pd
 import yaml
 
 from coralplan import vocab
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT
 from coralplan.world import optics
 
 COLUMNS = [

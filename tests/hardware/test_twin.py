@@ -10,7 +10,7 @@ import yaml
 
 from coralplan.hardware import logformat, paired, twin
 from coralplan.hardware.merge import MergeSettings, merge_log
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT
 from coralplan.sim.navigation import dropouts
 from coralplan.workflow import validate_config
 

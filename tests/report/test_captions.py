@@ -9,7 +9,7 @@ import jinja2
 import pytest
 import yaml
 
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT
 from coralplan.workflow import validate_config
 
 CAPTIONS = sorted((REPO_ROOT / "workflow" / "report").glob("*.rst"))

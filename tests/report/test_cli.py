@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from coralplan.io import write_parquet
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT
 from coralplan.report.__main__ import main
 from coralplan.workflow import validate_config
 

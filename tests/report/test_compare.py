@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from coralplan.io import write_parquet
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT
 from coralplan.report import compare, targets
 from coralplan.report.__main__ import main
 from coralplan.report.published import PublishedError, load_published, round_half_up

@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from coralplan.data import dhash, splits
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT
 from coralplan.report.published import format_value, load_published, round_half_up
 from coralplan.scoring import metrics
 from coralplan.tables import fmt_count, fmt_pct

@@ -5,7 +5,7 @@ from __future__ import annotations
 import copy
 import functools
 
-from coralplan.paths import REPO_ROOT
+from coralplan.layout import REPO_ROOT
 from coralplan.workflow import load_config, merge_config, validate_config
 
 
