@@ -76,7 +76,7 @@ def main() -> None:
         t_frames = time.perf_counter() - t0
         plans = tmp / "plans.parquet"
         base, adapters = Path(planner_targets.base_dir(config)), Path(layout.ADAPTERS_DIR)
-        twin.plan_all(config, tmp / "frames", plans, base, adapters)
+        twin.plan_all(config, tmp / "frames", plans, base, adapters, config["threads_per_job"])
         t_plans = time.perf_counter() - t0 - t_frames
         print(f"{len(frame_index)} initial frames {t_frames:.2f} s, batched plans {t_plans:.2f} s")
         for pid in pair_ids:

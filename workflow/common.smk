@@ -56,7 +56,6 @@ def scoring_job_json(config, *settings):
     its provenance stamp reads."""
     return json.dumps(
         {
-            "threads_per_job": THREADS,
             "scoring": scoring_with(config, *settings),
             **provenance_keys(config),
         },

@@ -8,7 +8,7 @@ import logging
 import sys
 from pathlib import Path
 
-from coralplan.commands import Commands
+from coralplan.commands import Commands, threads
 from coralplan.hardware import targets, twin
 from coralplan.hardware.bag import BagSettings, inspect_recording
 from coralplan.hardware.logformat import HardwareLogError
@@ -69,7 +69,12 @@ def cmd_frames(args: argparse.Namespace) -> None:
 def cmd_plans(args: argparse.Namespace) -> None:
     cfg = args.config
     plans = twin.plan_all(
-        cfg, Path(args.frames_dir), Path(args.out), Path(args.base_dir), Path(args.adapters_dir)
+        cfg,
+        Path(args.frames_dir),
+        Path(args.out),
+        Path(args.base_dir),
+        Path(args.adapters_dir),
+        threads(args),
     )
     log.info("%d plans, %d executable", len(plans), int(plans["executable"].sum()))
 

@@ -179,10 +179,8 @@ def job_config(config: Mapping[str, Any], job: str) -> dict[str, Any]:
         out.setdefault("sim", {})["planners"] = [spec]
         out["hardware"]["planner"] = spec["name"]
     if job == "plans":
-        # Decoded as the offline predictions are (planner.targets.inference_options);
-        # torch's threads are pinned once it is imported.
+        # Decoded as the offline predictions are (planner.targets.inference_options).
         out["planner"] = {k: config["planner"][k] for k in ("constrained", "compute", "inference")}
-        out["threads_per_job"] = config["threads_per_job"]
     return out
 
 

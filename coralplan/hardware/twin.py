@@ -152,12 +152,17 @@ def write_frames(config: Mapping[str, Any], out_dir: Path) -> pd.DataFrame:
 
 
 def plan_all(
-    config: Mapping[str, Any], frames_dir: Path, out: Path, base_dir: Path, adapters_dir: Path
+    config: Mapping[str, Any],
+    frames_dir: Path,
+    out: Path,
+    base_dir: Path,
+    adapters_dir: Path,
+    threads: int = 1,
 ) -> pd.DataFrame:
     """One batched planner run over every initial frame (the simulator's own helper)."""
     spec = planner_spec(config)
     planner = load_planner(spec, base_dir, adapters_dir, **inference_options(config))
-    pin_threads(int(config["threads_per_job"]))  # torch may be imported now
+    pin_threads(threads)  # torch may be imported now
     plans = run_planner(planner, read_parquet(Path(frames_dir) / "frames.parquet"), frames_dir)
     write_parquet(out, plans, metadata={"planner": spec})
     return plans
