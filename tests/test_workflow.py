@@ -1,38 +1,13 @@
 """The Snakefile parses, validates config before any job, and builds the DAG."""
 
 import os
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from coralplan.layout import REPO_ROOT
-
-
-@pytest.fixture(scope="module")
-def tree(tmp_path_factory):
-    """The working tree without results/, so dry runs do not depend on what a
-    developer's checkout has built already."""
-    files = subprocess.run(
-        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
-        capture_output=True,
-        cwd=REPO_ROOT,
-        check=True,
-    ).stdout.split(b"\0")
-    dest = tmp_path_factory.mktemp("tree")
-    for name in filter(None, (f.decode() for f in files)):
-        source = REPO_ROOT / name
-        if source.is_file():
-            (dest / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(source, dest / name)
-    return dest
-
-
-def run_snakemake(tree: Path, *args):
-    cmd = [sys.executable, "-m", "snakemake", "--directory", str(tree), *args]
-    return subprocess.run(cmd, capture_output=True, text=True, cwd=tree)
+from tests.snakemake_tree import run_snakemake
 
 
 def test_bad_config_key_stops_before_any_job(tree, tmp_path):
