@@ -113,12 +113,17 @@ sim:
   # The tether's pull is an ASSUMPTION (no published figure): see benchmarks/sim.py --tether-sweep.
   # Anchored on the deck side (y = -3 m), where the layout puts operators and tether.
   tether: {enabled: true, anchor_m: [0.0, -3.0, 2.0], pull_n: 1.0}
+  # Mission runner and controller: every value's reasoning in docs/vehicle_model.md.
   mission:
     tracking_tolerance_m: 0.10
     acceptance_radius_m: 0.05
     heading_tolerance_deg: 10.0
-    approach_budget_s: 20.0
-    time_budget_s: {orbit: 30.0, patch: 20.0, survey: 30.0}
+    budget_factor: 2.0
+    budget_margin_s: 5.0
+  controller:
+    bandwidth_hz: 0.17 # the controller bandwidth (45 deg phase-margin rule)
+    damping: 1.0
+    reference: {accel_mps2: 0.2, jerk_mps3: 0.4}
   camera: {width: 160, height: 120, fovy_deg: 64.0, rate_hz: 5.0, tilt_deg: 20.0}
   targets: [T1, T2, T3, T4]
   turbidity: [clear, low, medium, high]

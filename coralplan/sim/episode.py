@@ -39,7 +39,9 @@ mission run (`mission_meta`): termination (completed | timeout), t_end_s,
 duration_s (= t_end_s), t_primitive_s (when the approach was accepted; null if
 never), t_primitive_nominal_s, nominal_duration_s, segments [{segment, t_start_s,
 t_end_s, budget_s, status: completed | timeout | not_started}],
-thruster_saturation {ticks, fraction, per_thruster}, sim_time_s, physics_steps.
+thruster_saturation {ticks, fraction, per_thruster}, integral_at_limit {ticks,
+fraction} (ticks after the accepted approach with an integral component at its
+limit), sim_time_s, physics_steps. The nominal times are the shaped reference's.
 """
 
 from __future__ import annotations
@@ -61,7 +63,7 @@ from coralplan.sim.mapper import (
     vehicle_from_camera,
     workspace_from_config,
 )
-from coralplan.sim.navigation import MocapNavigation
+from coralplan.sim.navigation import Estimate, MocapNavigation
 from coralplan.sim.vehicle import (
     GaussMarkovCurrent,
     Reference,
@@ -233,18 +235,87 @@ def _smooth(x: np.ndarray, n: int) -> np.ndarray:
     return out[n:-n]
 
 
-def reference_path(traj: Trajectory, cam_offset: np.ndarray, dt: float, duration: float):
-    """Dense controller references (vehicle frame targets) at the control rate, indexed
-    by the path parameter (nominal time along the trajectory)."""
-    t = np.arange(0.0, duration + 1e-9, dt)
-    cam = np.stack([np.interp(t, traj.times, traj.cam_world[:, j]) for j in range(3)], 1)
-    cam = _smooth(cam, max(1, int(round(0.5 / dt))))
+def rest_to_rest(length: float, speed: float, accel: float, dt: float) -> np.ndarray:
+    """Arc length at every tick of a rest-to-rest trapezoidal speed profile: cruise at
+    `speed`, accelerate and brake at `accel` (triangular when too short to cruise)."""
+    if length <= 1e-9:
+        return np.zeros(1)
+    v = min(speed, float(np.sqrt(length * accel)))
+    ta = v / accel
+    total = length / v + ta
+    t = np.append(np.arange(0.0, total, dt), total)
+    s = np.where(
+        t < ta,
+        0.5 * accel * t**2,
+        np.where(t < total - ta, v * (t - 0.5 * ta), length - 0.5 * accel * (total - t) ** 2),
+    )
+    return np.clip(s, 0.0, length)
+
+
+def _along(knots: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Points at arc lengths `s` along the polyline `knots` (M, 3)."""
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(knots, axis=0), axis=1))])
+    return np.stack([np.interp(s, cum, knots[:, j]) for j in range(3)], 1)
+
+
+@dataclass
+class ReferencePath:
+    """Dense controller references at the control rate, indexed by the path parameter
+    (ticks of the shaped nominal schedule); `i_prim` is the tick where the approach
+    ends at rest on the primitive's first waypoint."""
+
+    t: np.ndarray
+    cam: np.ndarray
+    veh: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    yaw: np.ndarray
+    yaw_rate: np.ndarray
+    i_prim: int
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+
+def reference_path(
+    traj: Trajectory, cam_offset: np.ndarray, dt: float, shaping: dict[str, Any]
+) -> ReferencePath:
+    """The shaped reference of a trajectory (`sim.controller.reference`).
+
+    The approach (start -> first waypoint) and the primitive (first -> last
+    waypoint) are each flown rest to rest along their polyline: a trapezoidal
+    speed profile at the mapper's speed (the segment's length over its nominal
+    time) with acceleration `accel_mps2`, then a moving average over
+    `accel_mps2 / jerk_mps3` seconds, which bounds the jerk and rounds the
+    polyline's corners. Each segment is padded with rest so that the smoothing
+    keeps it starting and ending at rest on its waypoints. A primitive without
+    length (patch) holds its waypoint for its nominal time."""
+    accel = float(shaping["accel_mps2"])
+    n_j = max(1, int(round(accel / float(shaping["jerk_mps3"]) / dt)))
+    rest = n_j // 2 + 1
+    i_first = int(np.searchsorted(traj.times, traj.t_primitive - 1e-9))
+    blocks = []
+    for knots, t0, t1 in (
+        (traj.cam_world[: i_first + 1], 0.0, traj.t_primitive),
+        (traj.cam_world[i_first:], traj.t_primitive, traj.duration),
+    ):
+        length = float(np.sum(np.linalg.norm(np.diff(knots, axis=0), axis=1)))
+        if length <= 1e-9:  # a hold: its nominal time at rest
+            blocks.append(np.repeat(knots[:1], int(round((t1 - t0) / dt)) + 1, 0))
+            continue
+        s = rest_to_rest(length, length / (t1 - t0), accel, dt)
+        s = np.concatenate([np.zeros(rest), s, np.full(rest, length)])
+        blocks.append(_along(knots, s))
+    cam = _smooth(np.concatenate(blocks), n_j)
+    i_prim = len(blocks[0]) - 1
+    t = dt * np.arange(len(cam))
     yaw = np.unwrap(look_yaw(cam, traj.look_at))
     veh = vehicle_from_camera(cam, yaw, cam_offset)
-    vel = np.gradient(veh, dt, axis=0)
-    acc = np.gradient(vel, dt, axis=0)
-    yaw_rate = np.gradient(yaw, dt)
-    return t, cam, veh, vel, acc, yaw, yaw_rate
+    vel = np.gradient(veh, dt, axis=0) if len(veh) > 1 else np.zeros_like(veh)
+    acc = np.gradient(vel, dt, axis=0) if len(veh) > 1 else np.zeros_like(veh)
+    yaw_rate = np.gradient(yaw, dt) if len(yaw) > 1 else np.zeros_like(yaw)
+    return ReferencePath(t, cam, veh, vel, acc, yaw, yaw_rate, i_prim)
 
 
 def hold_trajectory(start_cam: np.ndarray, look_at: np.ndarray, hold_s: float) -> Trajectory:
@@ -264,6 +335,11 @@ class Mission:
     control_ticks: int
     saturated_ticks: int
     saturated_per_thruster: list[int]
+    t_primitive_nominal_s: float  # the shaped reference's schedule (ReferencePath)
+    nominal_duration_s: float
+    # Ticks after the accepted approach with an integral component at its limit.
+    integral_at_limit_ticks: int = 0
+    hold_ticks: int = 0  # ticks after the accepted approach
 
 
 @dataclass
@@ -272,6 +348,35 @@ class Hooks:
 
     frame: Any  # frame(t, cmd_cam, nav_estimate, phase) at the camera rate
     actuate: Any = None  # actuate(u) -> (u, per-thruster gain): the twin's latency/gains
+
+
+class PerfectNavigation:
+    """The true state as the navigation estimate (benchmarks and tests of the
+    controller; the episodes use `MocapNavigation`)."""
+
+    def __init__(self, pool: PoolSim):
+        self.pool = pool
+
+    def prime(self, pos_true, rot_true) -> None:  # noqa: ARG002
+        return None
+
+    def due(self, t: float) -> bool:  # noqa: ARG002
+        return False
+
+    def estimate(self, t: float, omega_true: np.ndarray) -> Estimate:  # noqa: ARG002
+        return Estimate(*self.pool.vehicle.state(self.pool.data))
+
+
+def static_force(pool: PoolSim) -> np.ndarray:
+    """Steady external force on the vehicle at rest where it is (world, N): weight,
+    buoyancy, the tether's pull and the current's drag."""
+    veh, d = pool.vehicle, pool.data
+    qvel = np.array(d.qvel[veh.qvel : veh.qvel + 6])
+    d.qvel[veh.qvel : veh.qvel + 6] = 0.0
+    veh.apply_forces(d)
+    d.qvel[veh.qvel : veh.qvel + 6] = qvel
+    weight = pool.model.body_subtreemass[veh.body] * scene.GRAVITY
+    return np.array(d.xfrc_applied[veh.body][:3]) - np.array([0.0, 0.0, weight])
 
 
 def control_substeps(sim: dict[str, Any]) -> int:
@@ -296,8 +401,8 @@ def run_mission(
     longer. The approach ends when the vehicle is within `acceptance_radius_m`
     and `heading_tolerance_deg` of the primitive's first waypoint; the primitive
     ends the same way at its last waypoint, then `episode.tail_s` of hold. Each
-    segment has its time budget (`approach_budget_s`, `time_budget_s[primitive]`);
-    running past it ends the episode with termination "timeout". A non-executable
+    segment has its time budget, `budget_factor` x its shaped nominal duration +
+    `budget_margin_s`; running past it ends the episode with termination "timeout". A non-executable
     plan holds the start pose for `episode.idle_s`.
     `controller_sim` is the sim config the controller reads (the twin passes the
     nominal one); the plant is `pool`.
@@ -309,23 +414,38 @@ def run_mission(
     dt = nsub * dt_phys
     n_cam = max(1, int(round(1.0 / (sim["camera"]["rate_hz"] * dt))))
     cam_offset = np.asarray(sim["camera"]["pos_m"], float)
-    _, cam_ref, veh_ref, vel_ref, acc_ref, yaw_ref, rate_ref = reference_path(
-        traj, cam_offset, dt, traj.duration
-    )
-    ctrl = WaypointController(controller_sim or sim, dt)
+    csim = controller_sim or sim
+    path = reference_path(traj, cam_offset, dt, csim["controller"]["reference"])
+    cam_ref, veh_ref, vel_ref, acc_ref = path.cam, path.veh, path.vel, path.acc
+    yaw_ref, rate_ref = path.yaw, path.yaw_rate
+    ctrl = WaypointController(csim, dt)
     veh, m, d = pool.vehicle, pool.model, pool.data
     i_end = len(veh_ref) - 1
-    i_prim = min(i_end, int(round(traj.t_primitive / dt)))
+    i_prim = path.i_prim
+    # Whether the primitive moves the reference (orbit, survey; not a patch hover).
+    prim_moves = bool(np.ptp(veh_ref[i_prim:], axis=0).max() > 1e-6)
     tol, acc_r = mis["tracking_tolerance_m"], mis["acceptance_radius_m"]
     head_tol = np.radians(mis["heading_tolerance_deg"])
     idle = executed is None
-    budget = ep["idle_s"] if idle else mis["approach_budget_s"]
+    # Budgets: budget_factor x the segment's shaped nominal duration + budget_margin_s.
+    t_nom_prim = float(path.t[i_prim])
+    budgets = {
+        "approach": mis["budget_factor"] * t_nom_prim + mis["budget_margin_s"],
+        "primitive": mis["budget_factor"] * (path.duration - t_nom_prim) + mis["budget_margin_s"],
+    }
+    budget = ep["idle_s"] if idle else budgets["approach"]
     segment = "idle" if idle else "approach"
     seg_start, i, k, steps = 0.0, 0, 0, 0
+    hold_ticks = at_limit = 0
+    was_waiting = False
     t_prim = t_done = None
     segments: list[dict[str, Any]] = []
     termination = "completed"
     nav.prime(np.array(d.qpos[veh.qpos : veh.qpos + 3]), veh.rotation(d))
+    # The vehicle held its start pose before execution (as the navigation stream
+    # had settled): its integral starts at the force that held it there.
+    veh.current = current.v + current.mean
+    ctrl.prime(static_force(pool), veh.rotation(d), veh.thrusters.curve)
 
     def accepted(est, j: int) -> bool:
         yaw = np.arctan2(est.rot[1, 0], est.rot[0, 0])
@@ -343,36 +463,47 @@ def run_mission(
         if segment == "idle" and t >= budget:
             segments.append(_segment("idle", 0.0, t, budget, "completed"))
             break
+        # The integral is reset when a segment that moved the reference ends: what
+        # it integrated was that motion's model error, not a steady disturbance.
         if segment == "approach" and i >= i_prim and accepted(est, i_prim):
             segments.append(_segment("approach", seg_start, t, budget, "completed"))
             segment, seg_start, t_prim = "primitive", t, t
-            budget = mis["time_budget_s"][executed]
+            budget = budgets["primitive"]
+            ctrl.reset()
+            ctrl.hold()
         elif segment == "primitive" and i >= i_end and accepted(est, i_end):
             segments.append(_segment(executed, seg_start, t, budget, "completed"))
             segment, seg_start, t_done = "tail", t, t
+            if prim_moves:
+                ctrl.reset()
         if segment == "tail" and t - t_done >= ep["tail_s"]:
             break
         if segment in ("approach", "primitive") and t - seg_start > budget:
             name = "approach" if segment == "approach" else executed
             segments.append(_segment(name, seg_start, t, budget, "timeout"))
             if segment == "approach":
-                segments.append(_segment(executed, None, None, mis["time_budget_s"][executed],
+                segments.append(_segment(executed, None, None, budgets["primitive"],
                                          "not_started"))  # fmt: skip
             termination = "timeout"
             break
         # Progress: the reference waits for a vehicle outside the tracking tolerance.
         limit = i_prim if segment == "approach" else i_end
-        moving = (
-            not idle
-            and segment != "tail"
-            and i < limit
-            and np.linalg.norm(est.pos - veh_ref[i]) <= tol
-        )
+        ahead = not idle and segment != "tail" and i < limit
+        moving = ahead and np.linalg.norm(est.pos - veh_ref[i]) <= tol
         ff = 1.0 if moving else 0.0
         ref = Reference(
             veh_ref[i], ff * vel_ref[i], ff * acc_ref[i], float(yaw_ref[i]), ff * float(rate_ref[i])
         )
-        u = ctrl(est, ref)
+        # While the reference waits for the vehicle the integral is frozen at its
+        # station-keeping value: a stopped reference, like a segment's end.
+        waiting = ahead and not moving
+        if waiting and not was_waiting:
+            ctrl.reset()
+        was_waiting = waiting
+        u = ctrl(est, ref, integrate=not waiting)
+        if segment in ("primitive", "tail"):
+            hold_ticks += 1
+            at_limit += bool(np.any(np.abs(ctrl.integral) >= ctrl.ilim - 1e-9))
         gain = 1.0
         if hooks.actuate is not None:
             u, gain = hooks.actuate(u)
@@ -397,6 +528,10 @@ def run_mission(
         control_ticks=k,
         saturated_ticks=int(ctrl.saturated_ticks),
         saturated_per_thruster=[int(v) for v in ctrl.saturated_per_thruster],
+        t_primitive_nominal_s=float(path.t[i_prim]),
+        nominal_duration_s=path.duration,
+        integral_at_limit_ticks=int(at_limit),
+        hold_ticks=int(hold_ticks),
     )
 
 
@@ -499,13 +634,17 @@ def mission_meta(mission: Mission, traj: Trajectory, sim: dict[str, Any]) -> dic
         "t_end_s": mission.t_end_s,
         "duration_s": mission.t_end_s,
         "t_primitive_s": mission.t_primitive_start_s,
-        "t_primitive_nominal_s": float(traj.t_primitive),
-        "nominal_duration_s": float(traj.duration),
+        "t_primitive_nominal_s": mission.t_primitive_nominal_s,
+        "nominal_duration_s": mission.nominal_duration_s,
         "segments": mission.segments,
         "thruster_saturation": {
             "ticks": mission.saturated_ticks,
             "fraction": mission.saturated_ticks / ticks,
             "per_thruster": mission.saturated_per_thruster,
+        },
+        "integral_at_limit": {
+            "ticks": mission.integral_at_limit_ticks,
+            "fraction": mission.integral_at_limit_ticks / max(1, mission.hold_ticks),
         },
         "sim_time_s": float(mission.steps * sim["timestep_s"]),
         "physics_steps": int(mission.steps),

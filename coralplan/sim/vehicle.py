@@ -18,14 +18,18 @@ Plant (`Vehicle`, parameters in `config.sim.vehicle`, sources in docs/vehicle_mo
 Disturbances: `GaussMarkovCurrent` (seeded per episode) and `Tether` (cable drag
 plus a constant pull towards its deck anchor whose magnitude is an assumption).
 
-Controller (`WaypointController`): position PID with velocity, acceleration and
-quadratic-drag feed-forward and attitude PD, acting on a navigation estimate
+Controller (`WaypointController`): position PID per world axis with
+conditional integration (a force-limited integral that stops growing while a
+thruster saturates, is frozen while the reference waits and returns to its
+station-keeping value when a moving segment ends) and velocity, acceleration and
+drag feed-forward, plus attitude PD, acting on a navigation estimate
 (`coralplan.sim.navigation`), with its own NOMINAL model (`config.sim.controller.
-nominal`): rigid mass and inertia without added mass, another identification's
-drag (rounded, quadratic only), a neutral trim; gains from a closed-loop natural frequency and damping on
-that nominal mass. Desired thrusts become commands through the nominal linear
-thrust map (deadband offset, published maximum thrust), clipped to [-1, 1];
-clipped ticks are counted (saturation).
+nominal`): the published rigid and added mass and drag, rounded, a neutral trim
+and a linear thrust map. Gains by pole placement on that model from a bandwidth
+and damping ratio (`design_gains`; the rule is in docs/vehicle_model.md).
+Desired thrusts become commands through the nominal linear thrust map (deadband
+offset, published maximum thrust), clipped to [-1, 1]; clipped ticks are
+counted (saturation).
 """
 
 from __future__ import annotations
@@ -259,53 +263,154 @@ class Reference:
     yaw_rate: float = 0.0
 
 
+def natural_frequency(bandwidth_hz: float, zeta: float) -> float:
+    """omega_n (rad/s) of a second-order loop with -3 dB bandwidth `bandwidth_hz` and
+    damping ratio `zeta`: omega_b = omega_n sqrt(1 - 2 zeta^2 + sqrt(4 zeta^4 - 4 zeta^2
+    + 2)) (Fossen 2011, Handbook of Marine Craft Hydrodynamics and Motion Control, 12.2)."""
+    z2 = zeta * zeta
+    return 2 * math.pi * bandwidth_hz / math.sqrt(1 - 2 * z2 + math.sqrt(4 * z2 * z2 - 4 * z2 + 2))
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Per-axis PID gains of the position loop (N/m, N s/m, N/(m s)) and the
+    attitude PD gains (N m/rad, N m s/rad), from the design rule on the nominal model."""
+
+    omega_n: float
+    kp: np.ndarray
+    kd: np.ndarray
+    ki: np.ndarray
+    kp_att: np.ndarray
+    kd_att: np.ndarray
+
+
+def nominal_mass(nom: Mapping[str, Any]) -> np.ndarray:
+    """Effective mass per world axis of the nominal model (kg): rigid mass plus added
+    mass, surge and sway sharing their mean on x and y (as the plant's slides)."""
+    a = [float(v) for v in nom["added_mass"]]
+    horiz = 0.5 * (a[0] + a[1])
+    return float(nom["mass_kg"]) + np.array([horiz, horiz, a[2]])
+
+
+def design_gains(ctrl: Mapping[str, Any]) -> Gains:
+    """Pole placement on the controller's NOMINAL model (Fossen's PID rule), per world
+    axis with m its nominal effective mass (`nominal_mass`): kp = m omega_n^2, kd = 2 zeta omega_n m (the controller subtracts the nominal
+    linear damping d per body axis from it: kd - d), ki = (omega_n / integral_ratio)
+    kp (Fossen: integral_ratio 10);
+    omega_n from the -3 dB bandwidth `bandwidth_hz` and `damping`. Attitude: PD
+    with the same damping ratio at `attitude_bandwidth_hz` on the nominal inertia."""
+    nom, z = ctrl["nominal"], float(ctrl["damping"])
+    mass = nominal_mass(nom)
+    inertia = np.asarray(nom["inertia_kgm2"], float)
+    w = natural_frequency(float(ctrl["bandwidth_hz"]), z)
+    wa = natural_frequency(float(ctrl["attitude_bandwidth_hz"]), z)
+    kp = mass * w * w
+    return Gains(
+        omega_n=w,
+        kp=kp,
+        kd=2 * z * w * mass,
+        ki=kp * w / float(ctrl["integral_ratio"]),
+        kp_att=inertia * wa * wa,
+        kd_att=2 * z * wa * inertia,
+    )
+
+
 class WaypointController:
-    """PID/PD tracking on the navigation estimate with the controller's nominal model."""
+    """Position PID with conditional integration and attitude PD on the navigation
+    estimate, with the controller's nominal model (module note; docs/vehicle_model.md).
+
+    The integral term is a force (N) per world axis, bounded by `integral_limit_n`.
+    Conditional integration (Astrom and Hagglund 2006, Advanced PID Control, 3.5):
+    an axis integrates only while its position error is within `integral_band_m`;
+    it does not grow while the previous command saturated a thruster (ArduPilot
+    AC_PID's limit flag: it may only shrink); it is frozen while the mission's
+    reference waits for the vehicle (`integrate=False`). `hold` records the
+    station-keeping integral when a moving segment starts and `reset` returns to
+    it when the segment ends: what was integrated during the motion was that
+    motion's model error, not a steady disturbance. `prime` starts it at the force
+    that held the vehicle at its start pose before execution.
+    """
 
     def __init__(self, sim: Mapping[str, Any], dt: float):
         ctrl, veh = sim["controller"], sim["vehicle"]
         nom = ctrl["nominal"]
         self.alloc = Allocator(veh)
         self.dt = dt
-        self.mass = float(nom["mass_kg"])
-        inertia = np.asarray(nom["inertia_kgm2"], float)
+        self.mass = nominal_mass(nom)
+        self.drag_lin = np.asarray(nom["drag_linear"], float)
         self.drag = np.asarray(nom["drag_quadratic"], float)
         self.net_weight = float(nom["net_weight_n"])
         self.deadband = float(nom["thrust_deadband_cmd"])
         self.t_rev, self.t_fwd = (abs(float(v)) for v in nom["max_thrust_n"])
-        w, wa, z = ctrl["omega_pos"], ctrl["omega_att"], ctrl["zeta"]
-        self.kp = self.mass * w * w
-        self.kd = 2 * z * w * self.mass
-        self.ki = self.kp * ctrl["ki_pos"]
-        self.ilim = ctrl["integral_limit_m"]
-        self.kp_att = inertia * wa * wa
-        self.kd_att = 2 * z * wa * inertia
-        self.integral = np.zeros(3)
+        self.gains = g = design_gains(ctrl)
+        self.kp, self.kd, self.ki = g.kp, g.kd, g.ki
+        self.kp_att, self.kd_att = g.kp_att, g.kd_att
+        self.ilim = float(ctrl["integral_limit_n"])
+        self.band = float(ctrl["integral_band_m"])
+        self.integral = np.zeros(3)  # N, world frame
+        self.held = np.zeros(3)  # the station-keeping integral (`hold`)
+        self.limited = False  # the last command saturated a thruster
         self.saturated_ticks = 0
         self.saturated_per_thruster = np.zeros(len(self.alloc.names), int)
+
+    def prime(self, force_w: np.ndarray, rot: np.ndarray, curve, iters: int = 200) -> None:
+        """Start from the integral a vehicle holding still converges to: the one whose
+        commands, through the plant's thrust `curve` (command -> N), balance the
+        steady external force `force_w` (N, world) at attitude `rot`; within the
+        limit. Solved by fixed-point iteration (the curve is monotone)."""
+        want = -np.asarray(force_w, float)
+        integral = want.copy()
+        for _ in range(iters):
+            u = np.clip(self.thrust_map(self.alloc(np.concatenate([rot.T @ integral, np.zeros(3)]))),
+                        -1.0, 1.0)  # fmt: skip
+            got = rot @ (self.alloc.matrix @ curve(u))[:3]
+            integral = np.clip(integral + (want - got), -self.ilim, self.ilim)
+        self.integral = integral
+        self.held = integral.copy()
+
+    def hold(self) -> None:
+        """Record the station-keeping integral (a moving segment starts)."""
+        self.held = self.integral.copy()
+
+    def reset(self) -> None:
+        """Back to the station-keeping integral (a moving segment ended)."""
+        self.integral = self.held.copy()
+
+    def thrust_map(self, thrust: np.ndarray) -> np.ndarray:
+        """The nominal linear map from desired thrust to command (unclipped)."""
+        top = np.where(thrust >= 0, self.t_fwd, self.t_rev)
+        mag = np.abs(thrust) / top
+        return np.sign(thrust) * np.where(mag > 1e-6, self.deadband + (1 - self.deadband) * mag, 0)
 
     def command(self, thrust: np.ndarray) -> np.ndarray:
         """Desired thrusts -> normalised commands by the nominal map (deadband offset,
         linear to the published maximum), clipped to [-1, 1] with saturation counted."""
-        top = np.where(thrust >= 0, self.t_fwd, self.t_rev)
-        mag = np.abs(thrust) / top
-        u = np.sign(thrust) * np.where(mag > 1e-6, self.deadband + (1 - self.deadband) * mag, 0)
+        u = self.thrust_map(thrust)
         over = np.abs(u) > 1.0
-        if over.any():
+        self.limited = bool(over.any())
+        if self.limited:
             self.saturated_ticks += 1
             self.saturated_per_thruster += over
         return np.clip(u, -1.0, 1.0)
 
-    def __call__(self, est, ref: Reference) -> np.ndarray:
+    def __call__(self, est, ref: Reference, integrate: bool = True) -> np.ndarray:
         """Commands (8,) for a navigation estimate `est` (pos, rot, vel, omega)."""
         pos, rot, vel, omega = est.pos, est.rot, est.vel, est.omega
         err = ref.pos - pos
-        self.integral = np.clip(self.integral + err * self.dt, -self.ilim, self.ilim)
+        if integrate:
+            step = np.where(np.abs(err) <= self.band, self.ki * err * self.dt, 0.0)
+            if self.limited:  # saturated: the integral may only shrink
+                step = np.where(step * self.integral > 0, 0.0, step)
+            self.integral = np.clip(self.integral + step, -self.ilim, self.ilim)
+        # Fossen's kd = 2 zeta omega_n m - d: the nominal linear damping already
+        # damps the velocity error (the drag is fed forward on the reference).
+        dv = ref.vel - vel
         force_w = (
             self.mass * ref.acc
             + self.kp * err
-            + self.kd * (ref.vel - vel)
-            + self.ki * self.integral
+            + self.kd * dv
+            - rot @ (self.drag_lin * (rot.T @ dv))
+            + self.integral
             + np.array([0.0, 0.0, self.net_weight])
         )
         roll, pitch, yaw = euler_zyx(rot)
@@ -315,5 +420,5 @@ class WaypointController:
         # Drag feed-forward on the reference velocity with the nominal coefficients;
         # a current is unknown to the controller and left to the integral term.
         v_body = rot.T @ ref.vel
-        force_b = rot.T @ force_w + self.drag * np.abs(v_body) * v_body
+        force_b = rot.T @ force_w + (self.drag_lin + self.drag * np.abs(v_body)) * v_body
         return self.command(self.alloc(np.concatenate([force_b, torque_b])))

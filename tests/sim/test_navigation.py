@@ -104,8 +104,8 @@ def _plan(primitive):
 
 
 @pytest.mark.parametrize(("primitive", "budgets", "segment"), [
-    ("patch", {"approach_budget_s": 0.5}, "approach"),
-    ("orbit", {"time_budget_s": {"orbit": 2.0}}, "orbit"),
+    ("patch", {"budget_factor": 0.05, "budget_margin_s": 0.2}, "approach"),
+    ("orbit", {"budget_factor": 0.3, "budget_margin_s": 3.0}, "orbit"),
 ])  # fmt: skip
 def test_mission_times_out_and_logs_it(primitive, budgets, segment):
     sim = config(ci=True, mission=budgets)["sim"]
@@ -118,7 +118,11 @@ def test_mission_times_out_and_logs_it(primitive, budgets, segment):
     assert meta["termination"] == "timeout"
     seg = {s["segment"]: s for s in meta["segments"]}
     assert seg[segment]["status"] == "timeout"
-    budget = budgets.get("approach_budget_s") or budgets["time_budget_s"][primitive]
+    t_nom = meta["t_primitive_nominal_s"]
+    if segment != "approach":
+        t_nom = meta["nominal_duration_s"] - t_nom
+    budget = budgets["budget_factor"] * t_nom + budgets["budget_margin_s"]
+    assert seg[segment]["budget_s"] == pytest.approx(budget)
     start = seg[segment]["t_start_s"]
     assert seg[segment]["t_end_s"] - start == pytest.approx(budget, abs=0.05)
     assert meta["t_end_s"] == pytest.approx(start + budget, abs=0.05)

@@ -89,21 +89,13 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: "the mission runner: progress-driven references, waypoint acceptance and per-primitive time budgets"
+    description: "the mission runner: progress-driven references, waypoint acceptance and per-segment time budgets"
     properties:
-      tracking_tolerance_m: {type: number, exclusiveMinimum: 0, default: 0.10, description: "the path parameter advances only while the navigation estimate is this close to the reference (m; ASSUMPTION)"}
-      acceptance_radius_m: {type: number, exclusiveMinimum: 0, default: 0.05, description: "a segment's end waypoint is reached within this distance of the vehicle centre (m; ASSUMPTION)"}
+      tracking_tolerance_m: {type: number, exclusiveMinimum: 0, default: 0.10, description: "the path parameter advances only while the navigation estimate is this close to the reference (m; ASSUMPTION: twice the acceptance radius)"}
+      acceptance_radius_m: {type: number, exclusiveMinimum: 0, default: 0.05, description: "a segment's end waypoint is reached within this distance of the vehicle centre (m; ASSUMPTION: the paper's main patch tolerance)"}
       heading_tolerance_deg: {type: number, exclusiveMinimum: 0, default: 10.0, description: "and within this heading error (deg; ASSUMPTION)"}
-      approach_budget_s: {type: number, exclusiveMinimum: 0, default: 20.0, description: "time budget from the start pose to the accepted first waypoint (s; ASSUMPTION: about twice the nominal approach)"}
-      time_budget_s:
-        type: object
-        additionalProperties: false
-        default: {}
-        description: "time budget of each primitive from its accepted first waypoint to its accepted last one (s; ASSUMPTION: about twice the nominal duration at the default mapper speeds)"
-        properties:
-          orbit: {type: number, exclusiveMinimum: 0, default: 30.0, description: orbit budget (s); nominal about 15 s}
-          patch: {type: number, exclusiveMinimum: 0, default: 20.0, description: patch budget (s); nominal hold 10 s}
-          survey: {type: number, exclusiveMinimum: 0, default: 30.0, description: survey budget (s); nominal about 15 s}
+      budget_factor: {type: number, exclusiveMinimum: 0, default: 2.0, description: "each segment's time budget is budget_factor x its shaped nominal duration + budget_margin_s (ASSUMPTION: a vehicle that keeps half the commanded pace on average still completes)"}
+      budget_margin_s: {type: number, minimum: 0, default: 5.0, description: "added to every segment's budget (s; ASSUMPTION: settling within the acceptance radius at the segment's end, about twice the nominal loop's 2 % settling time)"}
   camera:
     type: object
     additionalProperties: false
@@ -125,22 +117,33 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: waypoint controller (PID with velocity/acceleration feed-forward, pseudo-inverse thrust allocation) on the navigation estimate, with its own nominal model
+    description: "waypoint controller: position PID with conditional integration and velocity, acceleration and drag feed-forward, attitude PD, pseudo-inverse thrust allocation, on the navigation estimate, with its own nominal model; gains by pole placement on that model (docs/vehicle_model.md)"
     properties:
-      omega_pos: {type: number, exclusiveMinimum: 0, default: 2.0, description: closed-loop natural frequency of position control on the nominal mass (rad/s)}
-      omega_att: {type: number, exclusiveMinimum: 0, default: 3.0, description: closed-loop natural frequency of yaw/roll/pitch control on the nominal inertia (rad/s)}
-      zeta: {type: number, exclusiveMinimum: 0, default: 1.0, description: damping ratio}
-      ki_pos: {type: number, minimum: 0, default: 0.3, description: integral gain relative to the proportional one (1/s)}
-      integral_limit_m: {type: number, minimum: 0, default: 0.2, description: anti-windup bound of the integrated position error (m s)}
+      bandwidth_hz: {type: number, exclusiveMinimum: 0, default: 0.17, description: "-3 dB bandwidth of the position loop on the nominal mass (Hz): the controller bandwidth; natural frequency by Fossen's relation (docs/vehicle_model.md gives the design rule: 45 deg phase margin with the loop's lags)"}
+      attitude_bandwidth_hz: {type: number, exclusiveMinimum: 0, default: 0.3, description: "-3 dB bandwidth of the roll/pitch/yaw PD on the nominal inertia (Hz)"}
+      damping: {type: number, exclusiveMinimum: 0, default: 1.0, description: damping ratio of the position and attitude loops on the nominal model}
+      integral_ratio: {type: number, exclusiveMinimum: 0, default: 4.0, description: "ki = (omega_n / integral_ratio) kp (Fossen's rule of thumb is 10; ArduSub's Sub defaults are equivalent to 3.7; docs/vehicle_model.md)"}
+      integral_limit_n: {type: number, minimum: 0, default: 5.0, description: "bound of the integral force per world axis (N): twice the largest modelled steady disturbance on one axis (docs/vehicle_model.md)"}
+      integral_band_m: {type: number, exclusiveMinimum: 0, default: 0.10, description: "conditional integration: an axis integrates only while its position error is within this band (m; ASSUMPTION: the mission's tracking tolerance, beyond which the reference waits)"}
+      reference:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "the shaped reference: each segment is flown rest to rest with a trapezoidal speed profile (accel_mps2), smoothed over accel_mps2 / jerk_mps3 seconds (the jerk limit)"
+        properties:
+          accel_mps2: {type: number, exclusiveMinimum: 0, default: 0.2, description: "acceleration limit of the reference (m/s^2; ASSUMPTION, docs/vehicle_model.md)"}
+          jerk_mps3: {type: number, exclusiveMinimum: 0, default: 0.4, description: "jerk limit of the reference (m/s^3; ASSUMPTION, docs/vehicle_model.md)"}
       nominal:
         type: object
         additionalProperties: false
         default: {}
         description: the controller's own vehicle model (not the plant)
         properties:
-          mass_kg: {type: number, exclusiveMinimum: 0, default: 13.5, description: "nominal mass (kg): the rigid (weighed) mass, no added mass"}
+          mass_kg: {type: number, exclusiveMinimum: 0, default: 13.5, description: "nominal rigid mass (kg): the weighed mass"}
+          added_mass: {$ref: "#/definitions/vec3", default: [6.4, 7.1, 18.7], description: "nominal added mass surge, sway, heave (kg): von Benzon et al. (2022) rounded to two figures; x and y use the mean of surge and sway"}
           inertia_kgm2: {$ref: "#/definitions/vec3", default: [0.26, 0.23, 0.37], description: "nominal inertia (kg m^2): rigid, no added inertia"}
-          drag_quadratic: {$ref: "#/definitions/vec3", default: [140.0, 220.0, 190.0], description: "quadratic drag feed-forward surge, sway, heave (N s^2/m^2): von Benzon et al. (2022) rounded to two figures; no linear terms"}
+          drag_linear: {$ref: "#/definitions/vec3", default: [14.0, 0.0, 33.0], description: "linear drag feed-forward surge, sway, heave (N s/m): von Benzon et al. (2022) rounded to two figures"}
+          drag_quadratic: {$ref: "#/definitions/vec3", default: [140.0, 220.0, 190.0], description: "quadratic drag feed-forward surge, sway, heave (N s^2/m^2): von Benzon et al. (2022) rounded to two figures"}
           net_weight_n: {type: number, default: 0.0, description: "weight minus buoyancy the controller compensates (N): trimmed neutral; the plant's residual is left to the integral"}
           thrust_deadband_cmd: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.1, description: "command offset that skips the thruster deadband (normalised; 40 us of 400 us)"}
           max_thrust_n: {type: array, items: {type: number}, minItems: 2, maxItems: 2, default: [-28.6, 36.4], description: "published T200 [reverse, forward] thrust at 12 V (N; 2.92 / 3.71 kgf): the linear thrust map's ends"}
