@@ -15,7 +15,9 @@ the phase margin that rule aims at) it flies, without rendering:
 Each runs on two plants: `nominal` (the controller's own model as far as the
 plant allows: its rigid and added mass, the nominal drag, neutral trim,
 perfect navigation; the T200 curve and the thruster lag stay) and `perturbed`
-(the default plant and the motion-capture navigation of the episodes); each
+(the default plant with two standard deviations of the hardware twin's plant
+errors: mass +2 %, i.e. 2.6 N heavier than trimmed, drag +30 %; and the
+motion-capture navigation of the episodes); each
 in still water and with the tether and a current (`--current` m/s along +x on
 top of the Gauss-Markov fluctuation).
 
@@ -49,6 +51,13 @@ def plant(sim: dict, kind: str, disturbed: bool, current: float) -> dict:
         veh["damping_linear"] = [*nom["drag_linear"], *veh["damping_linear"][3:]]
         veh["damping_quadratic"] = [*nom["drag_quadratic"], *veh["damping_quadratic"][3:]]
         veh["displaced_volume_m3"] = nom["mass_kg"] / 1000.0  # neutral (fresh water)
+    else:  # two s.d. of the twin's plant errors (hardware.twin mass_rel_sd, drag_rel_sd)
+        twin = load_config(None)["hardware"]["twin"]
+        veh = sim["vehicle"]
+        veh["mass_kg"] *= 1 + 2 * twin["mass_rel_sd"]
+        k = 1 + 2 * twin["drag_rel_sd"]
+        veh["damping_linear"] = [k * v for v in veh["damping_linear"]]
+        veh["damping_quadratic"] = [k * v for v in veh["damping_quadratic"]]
     sim["tether"]["enabled"] = disturbed
     if disturbed:
         sim["current"]["mean_mps"] = [current, 0.0, 0.0]
@@ -206,7 +215,7 @@ def main() -> None:
     print(f"bandwidth {c['bandwidth_hz']} Hz, damping {c['damping']}: omega_n {g.omega_n:.3f} "
           f"rad/s; x, y, z: kp {np.round(g.kp, 1)} N/m, kd {np.round(g.kd, 1)} N s/m, "
           f"ki {np.round(g.ki, 2)} N/(m s); integral limit {c['integral_limit_n']} N (offset "
-          f"{100 * c['integral_limit_n'] / g.kp[0]:.1f} cm horizontally if wound up unopposed)")  # fmt: skip
+          f"{np.round(100 * np.asarray(c['integral_limit_n']) / g.kp, 1)} cm if wound up unopposed)")  # fmt: skip
     from coralplan.sim.vehicle import nominal_mass
 
     veh, dl, m_nom = sim["vehicle"], c["nominal"]["drag_linear"], nominal_mass(c["nominal"])

@@ -319,7 +319,8 @@ class WaypointController:
     """Position PID with conditional integration and attitude PD on the navigation
     estimate, with the controller's nominal model (module note; docs/vehicle_model.md).
 
-    The integral term is a force (N) per world axis, bounded by `integral_limit_n`.
+    The integral term is a force (N) per world axis, bounded by `integral_limit_n`
+    (per axis).
     Conditional integration (Astrom and Hagglund 2006, Advanced PID Control, 3.5):
     an axis integrates only while its position error is within `integral_band_m`;
     it does not grow while the previous command saturated a thruster (ArduPilot
@@ -345,7 +346,7 @@ class WaypointController:
         self.gains = g = design_gains(ctrl)
         self.kp, self.kd, self.ki = g.kp, g.kd, g.ki
         self.kp_att, self.kd_att = g.kp_att, g.kd_att
-        self.ilim = float(ctrl["integral_limit_n"])
+        self.ilim = np.asarray(ctrl["integral_limit_n"], float)
         self.band = float(ctrl["integral_band_m"])
         self.integral = np.zeros(3)  # N, world frame
         self.held = np.zeros(3)  # the station-keeping integral (`hold`)

@@ -170,7 +170,7 @@ def test_a_vehicle_waiting_at_the_clamp_is_caught():
     ref = Reference(np.array([0.04, 0.0, 0.0]), np.zeros(3), np.zeros(3), 0.0)
     for _ in range(5000):
         ctrl(est, ref)
-    assert ctrl.integral[0] == pytest.approx(ctrl.ilim)
+    assert ctrl.integral[0] == pytest.approx(ctrl.ilim[0])
     # Outside the integration band, or while the reference waits, it does not grow.
     ctrl2 = WaypointController(cfg, 0.02)
     far = Reference(np.array([0.2, 0.0, 0.0]), np.zeros(3), np.zeros(3), 0.0)

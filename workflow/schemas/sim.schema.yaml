@@ -123,7 +123,7 @@ properties:
       attitude_bandwidth_hz: {type: number, exclusiveMinimum: 0, default: 0.3, description: "-3 dB bandwidth of the roll/pitch/yaw PD on the nominal inertia (Hz)"}
       damping: {type: number, exclusiveMinimum: 0, default: 1.0, description: damping ratio of the position and attitude loops on the nominal model}
       integral_ratio: {type: number, exclusiveMinimum: 0, default: 4.0, description: "ki = (omega_n / integral_ratio) kp (Fossen's rule of thumb is 10; ArduSub's Sub defaults are equivalent to 3.7; docs/vehicle_model.md)"}
-      integral_limit_n: {type: number, minimum: 0, default: 5.0, description: "bound of the integral force per world axis (N): twice the largest modelled steady disturbance on one axis (docs/vehicle_model.md)"}
+      integral_limit_n: {$ref: "#/definitions/vec3", default: [5.0, 5.0, 12.0], description: "bound of the integral force per world axis x, y, z (N): twice the largest modelled steady disturbance on the axis as commanded through the linear thrust map (docs/vehicle_model.md)"}
       integral_band_m: {type: number, exclusiveMinimum: 0, default: 0.10, description: "conditional integration: an axis integrates only while its position error is within this band (m; ASSUMPTION: the mission's tracking tolerance, beyond which the reference waits)"}
       reference:
         type: object
