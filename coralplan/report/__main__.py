@@ -132,7 +132,10 @@ def cmd_sensitivity(args: argparse.Namespace) -> None:
 
 def cmd_conditions(args: argparse.Namespace) -> None:
     config = args.config
-    fig = figures.completion_by_condition(read_parquet(args.scores))
+    sim = config.get("sim") or {}
+    orders = {"target": sim.get("targets", ()), "turbidity": sim.get("turbidity", ()),
+              "lighting": sim.get("lighting", ())}  # fmt: skip
+    fig = figures.completion_by_condition(read_parquet(args.scores), orders)
     _save(fig, args, config)
 
 

@@ -299,20 +299,32 @@ def sensitivity(
 CONDITIONS = ("target", "turbidity", "lighting")
 
 
-def completion_by_condition(scores: pd.DataFrame) -> Figure:
-    """Observation completion per reference group across targets, turbidity and lighting."""
+def ordered_levels(values: Sequence[Any], order: Sequence[str] = ()) -> list[str]:
+    """The levels present in `values` in the config's order (`sim.targets`,
+    `sim.turbidity`: clear < low < medium < high, `sim.lighting`), never alphabetical;
+    a level the order does not name follows, sorted."""
+    present = {str(v) for v in values if not pd.isna(v)}
+    return [o for o in order if o in present] + sorted(present - set(order))
+
+
+def completion_by_condition(
+    scores: pd.DataFrame, orders: Mapping[str, Sequence[str]] | None = None
+) -> Figure:
+    """Observation completion per reference group across targets, turbidity and lighting,
+    levels in the order of `orders` (condition -> the config's level list)."""
     _need(scores, ["reference_primitive", "O", *CONDITIONS], "scores")
+    orders = orders or {}
     fig, axes = plt.subplots(
         1, len(CONDITIONS), figsize=(7.0, 2.6), sharey=True, layout="constrained"
     )
     groups = [p for p in vocab.PRIMITIVES if p in set(scores["reference_primitive"])]
     for ax, cond in zip(axes, CONDITIONS, strict=True):
-        levels = sorted(scores[cond].dropna().unique(), key=str)
+        levels = ordered_levels(scores[cond], orders.get(cond, ()))
         x = np.arange(len(levels))
         width = 0.8 / (len(groups) + 1)
         series = [(g, scores[scores["reference_primitive"] == g]) for g in groups]
         for i, (group, frame) in enumerate([*series, ("overall", scores)]):
-            rates = frame.groupby(cond)["O"].mean().reindex(levels)
+            rates = frame.groupby(frame[cond].astype(str))["O"].mean().reindex(levels)
             ax.bar(
                 x + (i - len(groups) / 2) * width,
                 100 * rates.to_numpy(float),

@@ -40,7 +40,8 @@ FIGURE_KEYS = {
     ),
     "kc_panel": (),
     "sensitivity": (("scoring", "settings"),),
-    "completion_by_condition": (),
+    # Levels in the config's order (clear < low < medium < high), not alphabetical.
+    "completion_by_condition": (("sim", "targets"), ("sim", "turbidity"), ("sim", "lighting")),
     "confusion_seed42": (("report", "confusion"),),
 }
 

@@ -167,6 +167,26 @@ def test_completion_by_condition():
         figures.completion_by_condition(scores_frame().drop(columns="lighting"))
 
 
+def test_completion_by_condition_follows_the_config_order_not_the_alphabet():
+    scores = scores_frame()
+    scores["turbidity"] = ["clear", "low", "medium", "high"] * 6
+    orders = {
+        "target": ["T1", "T2", "T3", "T4"],
+        "turbidity": ["clear", "low", "medium", "high"],
+        "lighting": ["ambient", "headlight", "lamps"],
+    }
+    fig = figures.completion_by_condition(scores, orders)
+    ticks = [[t.get_text() for t in ax.get_xticklabels()] for ax in fig.axes]
+    assert ticks == [orders["target"], orders["turbidity"], orders["lighting"]]
+    # a level the config does not name comes last; no order at all: sorted
+    assert figures.ordered_levels(["b", "high", "clear", None], orders["turbidity"]) == [
+        "clear",
+        "high",
+        "b",
+    ]
+    assert figures.ordered_levels(["low", "clear"]) == ["clear", "low"]
+
+
 def test_confusion_counts_with_rejected_predictions():
     ref = pd.Series(["orbit", "orbit", "patch", "survey", "top_view"])
     pred = pd.Series(["orbit", None, "survey", "survey", "hover"])
