@@ -219,7 +219,8 @@ planner:
 report:
   # Stages whose outputs the comparison and figures read.
   stages: [data, planner, sim, hardware]
-  figures: [orbit_sweep, trajectories, kc_panel, sensitivity, completion_by_condition, confusion_seed42]
+  figures: [orbit_sweep, trajectories, kc_panel, sensitivity, completion_by_condition, confusion_seed42,
+            failures]
   dpi: 200
   sim_planner: null # null: the default sim planner (first of sim.planners)
   paired_scores: results/hardware/paired_scores.parquet

@@ -189,6 +189,14 @@ def render_csv(table: Table, provenance: Mapping[str, Any]) -> str:
     return buf.getvalue()
 
 
+def ordered_levels(values: Sequence[Any], order: Sequence[str] = ()) -> list[str]:
+    """The levels present in `values` in the config's order (`sim.targets`,
+    `sim.turbidity`: clear < low < medium < high, `sim.lighting`), never alphabetical;
+    a level the order does not name follows, sorted. Missing values are dropped."""
+    present = {str(v) for v in values if v is not None and v == v}
+    return [o for o in order if o in present] + sorted(present - set(order))
+
+
 def csv_provenance_header(provenance: Mapping[str, Any]) -> str:
     """The `#` lines that open every CSV the workflow writes."""
     return "".join(f"# {line}\n" for line in _provenance_lines(provenance))

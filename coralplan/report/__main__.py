@@ -13,7 +13,7 @@ from coralplan.commands import Commands
 from coralplan.io import read_parquet, read_parquet_metadata
 from coralplan.provenance import provenance
 from coralplan.report import compare, figures
-from coralplan.scoring.metrics import settings_by_tightness
+from coralplan.scoring.metrics import Criteria, settings_by_tightness
 from coralplan.sim.scene import colony_footprints
 
 log = logging.getLogger("coralplan.report")
@@ -139,6 +139,24 @@ def cmd_conditions(args: argparse.Namespace) -> None:
     _save(fig, args, config)
 
 
+def cmd_failures(args: argparse.Namespace) -> None:
+    config = args.config
+    crit = Criteria.from_config(config["scoring"])
+    scores = {name: read_parquet(path) for name, path, _ in args.cohort}
+    dirs = {name: episodes_dir for name, _, episodes_dir in args.cohort}
+    picks = figures.choose_failure_episodes(scores, config["report"]["failures"]["per_kind"])
+    chosen = {}
+    for kind, items in picks.items():
+        chosen[kind] = []
+        for cohort, episode_id in items:
+            frames, episode = _episode_log(dirs[cohort], episode_id, f"cohort {cohort}")
+            row = scores[cohort].set_index("episode_id").loc[episode_id].to_dict()
+            chosen[kind].append((cohort, frames, episode, row))
+        log.info("%s: %s", kind, ", ".join(f"{c}/{e}" for c, e in items) or "none")
+    fig = figures.failures(chosen, crit, list(scores))
+    _save(fig, args, config)
+
+
 def cmd_confusion(args: argparse.Namespace) -> None:
     config = args.config
     cfg = config["report"]["confusion"]
@@ -201,6 +219,15 @@ p = COMMANDS.add(
     "fig-conditions", cmd_conditions, "completion by target and condition", config=True
 )
 p.add_argument("--scores", required=True)
+p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
+
+p = COMMANDS.add(
+    "fig-failures", cmd_failures, "a few failed episodes of each failure kind", config=True
+)
+p.add_argument(
+    "--cohort", nargs=3, action="append", required=True,
+    metavar=("PLANNER", "SCORES", "EPISODES_DIR"), help="a cohort's main-setting scores and logs",
+)  # fmt: skip
 p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
 
 p = COMMANDS.add(

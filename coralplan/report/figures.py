@@ -22,11 +22,13 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from coralplan import vocab  # noqa: E402
 from coralplan.io import atomic_path  # noqa: E402
+from coralplan.scoring.masks import iou_rle, rle_decode  # noqa: E402
 from coralplan.scoring.metrics import (  # noqa: E402
     evaluated_frames,
     four_way_counts,
     orbit_span_deg,
 )
+from coralplan.tables import ordered_levels  # noqa: E402
 
 # The paper's palette (coralplan.tex \definecolor).
 TEAL, BLUE, SAND, GREY = "#1d9e75", "#3465a4", "#d69840", "#5a6068"
@@ -299,14 +301,6 @@ def sensitivity(
 CONDITIONS = ("target", "turbidity", "lighting")
 
 
-def ordered_levels(values: Sequence[Any], order: Sequence[str] = ()) -> list[str]:
-    """The levels present in `values` in the config's order (`sim.targets`,
-    `sim.turbidity`: clear < low < medium < high, `sim.lighting`), never alphabetical;
-    a level the order does not name follows, sorted."""
-    present = {str(v) for v in values if not pd.isna(v)}
-    return [o for o in order if o in present] + sorted(present - set(order))
-
-
 def completion_by_condition(
     scores: pd.DataFrame, orders: Mapping[str, Sequence[str]] | None = None
 ) -> Figure:
@@ -477,4 +471,196 @@ def trajectories(
         ax.tick_params(labelsize=6)
     axes[0].set_ylabel("y (m)")
     fig.suptitle("Top-down trajectories in the tank (walls, colony footprints)", fontsize=9)
+    return fig
+
+
+# ----------------------------------------------------------------- failures
+
+# Failure kinds: the criterion an episode fails (an episode failing two is in both).
+# keeping: K below its threshold (executed episodes); sweep / hold / span: the
+# coverage of an executed orbit / patch / survey; non-executable: no executed
+# primitive, O = 0 by rule.
+FAILURE_KINDS = ("keeping", "sweep", "hold", "span", "non-executable")
+COVERAGE_KIND = {"orbit": "sweep", "patch": "hold", "survey": "span"}
+OBS_RGB, REF_RGB, BOTH_RGB, BACK_RGB = (
+    np.array([0x1D, 0x9E, 0x75]),  # observed only (teal)
+    np.array([0xD6, 0x98, 0x40]),  # reference only (sand)
+    np.array([0xF2, 0xF2, 0xF2]),  # both
+    np.array([0x2B, 0x2E, 0x33]),  # neither
+)
+
+
+def failure_kinds(row: Mapping[str, Any]) -> list[str]:
+    """The failure kinds of one scored episode (empty when O = 1)."""
+    if not bool(row["executable"]):
+        return ["non-executable"]
+    kinds = [] if bool(row["keeping_pass"]) else ["keeping"]
+    kind = COVERAGE_KIND.get(row["executed_primitive"])
+    if kind is not None and not bool(row["coverage_pass"]):
+        kinds.append(kind)
+    return kinds
+
+
+def choose_failure_episodes(
+    scores: Mapping[str, pd.DataFrame], per_kind: int = 2
+) -> dict[str, list[tuple[str, str]]]:
+    """(cohort, episode_id) of up to `per_kind` failed episodes of each kind, by rule: the
+    failures of every cohort (in the given order) sorted by their measure (K for keeping,
+    the coverage measure for sweep, hold and span; none for non-executable), then by
+    cohort and episode id, and picked evenly from the worst to the nearest miss."""
+    found: dict[str, list[tuple[float, int, str, str]]] = {k: [] for k in FAILURE_KINDS}
+    need = ["episode_id", "executable", "keeping_pass", "coverage_pass", "executed_primitive",
+            "K", "coverage_measure"]  # fmt: skip
+    for c, (cohort, frame) in enumerate(scores.items()):
+        _need(frame, need, f"scores of {cohort}")
+        for row in frame.to_dict("records"):
+            for kind in failure_kinds(row):
+                measure = {"keeping": row["K"], "non-executable": 0.0}.get(
+                    kind, row["coverage_measure"]
+                )
+                found[kind].append((float(measure), c, str(row["episode_id"]), cohort))
+    out = {}
+    for kind, items in found.items():
+        items.sort()
+        if len(items) > per_kind:
+            picks = sorted({int(round(i)) for i in np.linspace(0, len(items) - 1, per_kind)})
+            items = [items[i] for i in picks]
+        out[kind] = [(cohort, eid) for _, _, eid, cohort in items]
+    return out
+
+
+def _frame_ious(frames: pd.DataFrame) -> np.ndarray:
+    return np.array(
+        [
+            iou_rle(o, r, (int(h), int(w)))
+            for o, r, h, w in zip(
+                frames["obs_rle"], frames["ref_rle"], frames["mask_h"], frames["mask_w"],
+                strict=True,
+            )
+        ],
+        dtype=float,
+    )  # fmt: skip
+
+
+def mask_overlay(frame: Mapping[str, Any]) -> np.ndarray:
+    """RGB image of one logged frame's observed and reference masks (decoded from the
+    log's RLE at the logged mask size; the camera pixels themselves are not logged)."""
+    shape = (int(frame["mask_h"]), int(frame["mask_w"]))
+    obs = rle_decode(frame["obs_rle"], shape)
+    ref = rle_decode(frame["ref_rle"], shape)
+    obs = np.zeros(shape, bool) if obs is None else obs
+    ref = np.zeros(shape, bool) if ref is None else ref
+    img = np.empty((*shape, 3), dtype=np.uint8)
+    img[...] = BACK_RGB
+    img[obs & ~ref] = OBS_RGB
+    img[ref & ~obs] = REF_RGB
+    img[obs & ref] = BOTH_RGB
+    return img
+
+
+def _shown_frame(kind: str, frames: pd.DataFrame, ious: np.ndarray, crit) -> int:
+    """Position (in `frames`) of the frame a failure panel shows, by rule: keeping and
+    non-executable the lowest IoU, hold the largest standoff error, sweep and span the
+    last frame (where the motion ended); ties the earliest."""
+    if kind == "hold":
+        err = np.abs(frames["distance_m"].to_numpy(float) - crit.patch_standoff_m)
+        return int(np.nanargmax(err)) if np.isfinite(err).any() else 0
+    if kind in ("sweep", "span"):
+        return len(frames) - 1
+    return int(np.argmin(ious))
+
+
+def _measure_panel(ax, kind: str, frames: pd.DataFrame, ious: np.ndarray, crit, row) -> str:
+    """Draw the measure of `kind` against its threshold over time; return the verdict."""
+    t = frames["t"].to_numpy(float)
+    if kind in ("keeping", "non-executable"):
+        ax.plot(t, ious, color=TEAL, lw=1.0, marker=".", ms=2)
+        ax.axhline(crit.iou_threshold, color=SAND, lw=1.0, label=f"IoU {crit.iou_threshold:g}")
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_ylabel("IoU$_t$", fontsize=6)
+        if kind == "non-executable":
+            return "not executable: O = 0 by rule"
+        return f"K {row['K']:.2f} < {crit.keeping_threshold:g}"
+    if kind == "sweep":
+        az = np.degrees(np.unwrap(np.radians(frames["azimuth_deg"].to_numpy(float))))
+        rel = az - np.nanmin(az)
+        ax.plot(t, rel, color=TEAL, lw=1.0)
+        ax.axhline(crit.orbit_min_span_deg, color=SAND, lw=1.0)
+        ax.set_ylabel("azimuth - lowest (°)", fontsize=6)
+        return f"span {row['coverage_measure']:.1f}° < {crit.orbit_min_span_deg:g}°"
+    if kind == "hold":
+        err = np.abs(frames["distance_m"].to_numpy(float) - crit.patch_standoff_m)
+        ax.plot(t, 100 * err, color=TEAL, lw=1.0)
+        ax.axhline(100 * crit.patch_tolerance_m, color=SAND, lw=1.0)
+        ax.set_ylabel("|d - d*| (cm)", fontsize=6)
+        return (
+            f"hold {row['coverage_measure']:.2f} < {crit.patch_min_fraction:g} "
+            f"within {100 * crit.patch_tolerance_m:g} cm"
+        )
+    s = frames["survey_s_m"].to_numpy(float)
+    ax.plot(t, s - np.nanmin(s), color=TEAL, lw=1.0)
+    ax.axhline(crit.survey_min_span_m, color=SAND, lw=1.0)
+    ax.set_ylabel("s - lowest (m)", fontsize=6)
+    return f"span {row['coverage_measure']:.2f} m ≤ {crit.survey_min_span_m:g} m"
+
+
+def failures(
+    chosen: Mapping[str, Sequence[tuple[str, pd.DataFrame, Mapping[str, Any], Mapping[str, Any]]]],
+    criteria,
+    cohorts: Sequence[str] = (),
+) -> Figure:
+    """A few failed episodes of each kind (`chosen`: kind -> [(cohort, frames, episode
+    metadata, score row)]): per episode the masks of one frame (observed, reference) and the
+    failing measure over the scored frames against its threshold (`criteria`: the main
+    setting's `metrics.Criteria`). A kind without an episode says so."""
+    per_kind = max([1, *(len(v) for v in chosen.values())])
+    fig, axes = plt.subplots(
+        len(FAILURE_KINDS), 2 * per_kind, figsize=(3.3 * per_kind + 0.4, 1.75 * len(FAILURE_KINDS)),
+        squeeze=False, layout="constrained", gridspec_kw={"width_ratios": [1, 1.5] * per_kind},
+    )  # fmt: skip
+    where = ", ".join(cohorts) if cohorts else "the cohorts read"
+    for r, kind in enumerate(FAILURE_KINDS):
+        episodes = chosen.get(kind, [])
+        row_axes = axes[r]
+        if not episodes:
+            for ax in row_axes:
+                ax.axis("off")
+            # Out of the layout: the sentence runs across the row's empty axes.
+            row_axes[0].text(0.0, 0.5, f"{kind}: no failed episode of this kind in {where}",
+                             transform=row_axes[0].transAxes, fontsize=7, va="center",
+                             in_layout=False)  # fmt: skip
+        for i in range(per_kind):
+            img_ax, plot_ax = row_axes[2 * i], row_axes[2 * i + 1]
+            if i >= len(episodes):
+                if episodes:
+                    img_ax.axis("off")
+                    plot_ax.axis("off")
+                continue
+            cohort, frames, meta, score = episodes[i]
+            _need(frames, ["t", "valid", "post_transient", "obs_rle", "ref_rle", "mask_h",
+                           "mask_w"], f"episode {meta.get('episode_id')} frames")  # fmt: skip
+            # The frames the measure is taken on; a non-executable episode scores none,
+            # so its logged (valid) frames are drawn.
+            shown = evaluated_frames(frames)
+            if shown.empty:
+                shown = frames[frames["valid"].astype(bool)]
+            if shown.empty:
+                shown = frames
+            ious = _frame_ious(shown)
+            pos = _shown_frame(kind, shown, ious, criteria)
+            img_ax.imshow(mask_overlay(shown.iloc[pos]), interpolation="nearest")
+            img_ax.set_xticks([])
+            img_ax.set_yticks([])
+            img_ax.set_title(f"{cohort}: {meta.get('episode_id')}\nframe {int(shown.iloc[pos]['frame'])}, "
+                             f"IoU {ious[pos]:.2f}", fontsize=5.5)  # fmt: skip
+            verdict = _measure_panel(plot_ax, kind, shown, ious, criteria, score)
+            plot_ax.axvline(float(shown.iloc[pos]["t"]), color=GREY, lw=0.6, ls=":")
+            plot_ax.set_title(f"{kind}: {verdict}", fontsize=6)
+            plot_ax.tick_params(labelsize=5.5)
+            plot_ax.set_xlabel("t (s)", fontsize=6)
+    fig.suptitle(
+        "Failed episodes by kind: masks of one frame (teal observed, sand reference, "
+        "white both)\nand the failing measure against its threshold (sand line)",
+        fontsize=8,
+    )
     return fig

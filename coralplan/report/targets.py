@@ -26,6 +26,7 @@ FIGURES = {
     "sensitivity": ("sim",),
     "completion_by_condition": ("sim",),
     "confusion_seed42": ("planner", "data"),
+    "failures": ("sim",),
 }
 # Config key paths each figure command reads, besides report.dpi and what the
 # provenance stamp reads: a new dpi reruns the figures only, a new scoring
@@ -43,6 +44,20 @@ FIGURE_KEYS = {
     # Levels in the config's order (clear < low < medium < high), not alphabetical.
     "completion_by_condition": (("sim", "targets"), ("sim", "turbidity"), ("sim", "lighting")),
     "confusion_seed42": (("report", "confusion"),),
+    "failures": (
+        *(
+            ("scoring", k)
+            for k in (
+                "iou_threshold",
+                "keeping_threshold",
+                "orbit_min_span_deg",
+                "patch_standoff_m",
+                "main_setting",
+                "settings",
+            )
+        ),
+        ("report", "failures"),
+    ),  # fmt: skip
 }
 
 
@@ -84,6 +99,12 @@ def figure_inputs(config: Mapping[str, Any], name: str) -> dict[str, Any]:
         return {"scores": factorial_scores(config, main)}
     if name == "kc_panel":
         return {"paired": config["report"]["paired_scores"]}
+    if name == "failures":
+        cohorts = failure_cohorts(config)
+        return {
+            "scores": [sim_targets.score_file(config, p, main) for p in cohorts],
+            "episodes": [e for p in cohorts for e in sim_targets.episode_logs(config, p)],
+        }
     return confusion_files(config)
 
 
@@ -122,6 +143,30 @@ def trajectory_inputs(config: Mapping[str, Any]) -> dict[str, Any]:
         "scores": sim_targets.score_file(config, planner, config["scoring"]["main_setting"]),
         "episodes": sim_targets.episode_logs(config, planner),
     }
+
+
+def failure_cohorts(config: Mapping[str, Any]) -> list[str]:
+    """The cohorts the failures figure draws from: report.failures.planners, or the
+    executor-only cohort (first planner of kind reference; it fails by execution alone)
+    and the report's planner (the only one with non-executable plans)."""
+    chosen = config["report"]["failures"]["planners"]
+    if chosen:
+        for name in chosen:
+            sim_targets.planner_spec(config, name)  # names a sim planner, or a clear error
+        return list(dict.fromkeys(chosen))
+    refs = [s["name"] for s in sim_targets.planners(config) if s["kind"] == "reference"]
+    return list(dict.fromkeys([*refs[:1], sim_planner(config)]))
+
+
+def failure_args(config: Mapping[str, Any]) -> str:
+    """`--cohort NAME SCORES EPISODES_DIR` for each cohort of `failure_cohorts`."""
+    main = config["scoring"]["main_setting"]
+    args = []
+    for p in failure_cohorts(config):
+        logs = sim_targets.episode_logs(config, p)
+        episodes_dir = logs[0].rsplit("/", 1)[0]
+        args += ["--cohort", p, sim_targets.score_file(config, p, main), episodes_dir]
+    return " ".join(shlex.quote(a) for a in args)
 
 
 def settings(config: Mapping[str, Any]) -> list[str]:

@@ -8,6 +8,7 @@ logs are read, never written. Every command takes its job's config as JSON
   unlabelled     list the unlabelled recordings (excluded from every analysis)
   table-exec     Table II of one planner and its four-way counts
   table-margins  execution margins of every planner's cohort
+  table-targets  completion per target, turbidity and lighting level of every cohort
   table-sens     Table III, its group counts, the one-parameter grids and the orbit sweep
 """
 
@@ -84,6 +85,21 @@ def cmd_table_margins(args) -> None:
     write_table(args.stem, rescore.margins_table(pd.concat(frames, ignore_index=True)), prov)
 
 
+def cmd_table_targets(args) -> None:
+    """Completion per target, turbidity and lighting level of every cohort."""
+    config = args.config
+    if not (len(args.planners) == len(args.kinds) == len(args.scores)):
+        raise ValueError("--planners, --kinds and --scores must name one entry per cohort")
+    cohorts = [
+        (planner, kind, read_parquet(path))
+        for planner, kind, path in zip(args.planners, args.kinds, args.scores, strict=True)
+    ]
+    sim = config["sim"]
+    orders = {"target": sim["targets"], "turbidity": sim["turbidity"], "lighting": sim["lighting"]}
+    prov = provenance(config, source=list(args.scores), planners=list(args.planners))
+    write_table(args.stem, rescore.targets_table(cohorts, orders), prov)
+
+
 def cmd_table_sens(args) -> None:
     config = args.config
     settings = config["scoring"]["settings"]
@@ -118,6 +134,13 @@ COMMANDS.add(
     config=True,
     required=("stem",),
     many=("planners", "logs"),
+)
+COMMANDS.add(
+    "table-targets",
+    cmd_table_targets,
+    config=True,
+    required=("stem",),
+    many=("planners", "kinds", "scores"),
 )
 COMMANDS.add(
     "table-sens",

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -266,6 +266,82 @@ def grids(
             sweep_rows.append(dict(orbit_min_span_deg=float(value), group=label, n=len(sel),
                                    n_O=int(sel["O"].sum()), n_J=int(sel["J"].sum())))  # fmt: skip
     return pd.DataFrame(grid_rows), pd.DataFrame(sweep_rows)
+
+
+# ----------------------------------------------------------------- per target and condition
+CONDITION_TITLES = (("target", "By target"), ("turbidity", "By turbidity"),
+                    ("lighting", "By lighting"))  # fmt: skip
+
+
+def cohort_label(planner: str, kind: str) -> str:
+    return f"Executor only ({planner})" if kind == "reference" else f"Planner {planner}"
+
+
+def targets_table(
+    cohorts: Sequence[tuple[str, str, pd.DataFrame]],
+    orders: Mapping[str, Sequence[str]],
+) -> tables.Table:
+    """Observation completion per target, turbidity and lighting level (Table II's
+    companion): for each cohort (planner name, kind, scores of the main setting), the
+    completed episodes of each reference group and overall. Executor-only cohorts
+    (kind reference) come first; levels follow `orders` (the config's), not the
+    alphabet. Every cohort must hold the same episodes."""
+    if not cohorts:
+        raise ValueError("execution_targets: no cohort given")
+    cohorts = sorted(cohorts, key=lambda c: c[1] != "reference")  # stable: config order
+    ids = None
+    for planner, _, scores in cohorts:
+        got = sorted(scores["episode_id"])
+        if ids is not None and got != ids:
+            raise ValueError(f"execution_targets: cohort {planner!r} holds other episodes")
+        ids = got
+    first = cohorts[0][2]
+    prims = [p for p in vocab.PRIMITIVES if p in set(first["reference_primitive"])]
+    labels = [vocab.label("primitive", p).capitalize() for p in prims]
+    columns = ["Level", "Ep."]
+    header_top, rules = [], []
+    for i, (planner, kind, _) in enumerate(cohorts):
+        columns += [f"{cohort_label(planner, kind)}: {g}" for g in [*labels, "Overall"]]
+        start = 3 + i * (len(prims) + 1)
+        header_top.append(
+            f"\\multicolumn{{{len(prims) + 1}}}{{c}}{{{cohort_label(planner, kind)}}}"
+        )
+        rules.append(f"\\cmidrule(lr){{{start}-{start + len(prims)}}}")
+    sub = " & ".join(["Level", "Ep.", *([*labels, "Overall"] * len(cohorts))])
+    t = tables.Table(
+        name="execution_targets",
+        caption=(
+            "Observation completion per target, turbidity and lighting level, per reference "
+            "group (completed/episodes) and overall (percentage, completed/episodes), "
+            "for the executor-only cohort (every episode executes its reference "
+            "primitive) and each planner (main setting)."
+        ),
+        columns=columns,
+        colspec="@{}lc" + "c" * (len(columns) - 2) + "@{}",
+        tex_header=[
+            "& & " + " & ".join(header_top) + r" \\",
+            "".join(rules),
+            sub + r" \\",
+        ],  # fmt: skip
+    )
+
+    def cells(sel_by_cohort: list[pd.DataFrame]) -> list[str]:
+        out = [str(len(sel_by_cohort[0]))]
+        for sel in sel_by_cohort:
+            for prim in prims:
+                grp = sel[sel["reference_primitive"] == prim]
+                out.append(f"{int(grp['O'].sum())}/{len(grp)}")
+            out.append(tables.fmt_count(int(sel["O"].sum()), len(sel)))
+        return out
+
+    for cond, title in CONDITION_TITLES:
+        t.section(title)
+        for level in tables.ordered_levels(first[cond], orders.get(cond, ())):
+            sels = [scores[scores[cond].astype(str) == level] for _, _, scores in cohorts]
+            t.add(level, *cells(sels))
+    t.section("All episodes")
+    t.add("All", *cells([scores for _, _, scores in cohorts]))
+    return t
 
 
 def write_csv(path: str | Path, df: pd.DataFrame, prov: Mapping[str, Any]) -> None:

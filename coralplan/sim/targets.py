@@ -27,7 +27,8 @@ FRAMES_DIR = layout.SIM_FRAMES_DIR
 # the rescoring grids only Table III.
 NOT_EPISODE_KEYS = ("planners", "sensitivity")
 
-RESERVED_NAME = "margins"
+# Planner names whose Table II would clash with another table (execution_<name>.*).
+RESERVED_NAMES = ("margins", "targets")
 
 
 def episode_config(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -45,11 +46,12 @@ def planner_names(config: Mapping[str, Any]) -> list[str]:
     names = [p["name"] for p in planners(config)]
     if len(set(names)) != len(names):
         raise ValueError(f"config key 'sim.planners': duplicate names {names}")
-    if RESERVED_NAME in names:
-        raise ValueError(
-            f"config key 'sim.planners': the name '{RESERVED_NAME}' is reserved "
-            f"({MARGINS_STEM}.* would clash with that planner's Table II)"
-        )
+    for reserved in RESERVED_NAMES:
+        if reserved in names:
+            raise ValueError(
+                f"config key 'sim.planners': the name '{reserved}' is reserved "
+                f"({TABLES_DIR}/execution_{reserved}.* would clash with that planner's Table II)"
+            )
     return names
 
 
@@ -143,6 +145,14 @@ def margins_outputs() -> list[str]:
     return [f"{MARGINS_STEM}.{ext}" for ext in ("tex", "md", "csv")]
 
 
+TARGETS_STEM = f"{TABLES_DIR}/execution_targets"
+
+
+def targets_outputs() -> list[str]:
+    """Completion per target, turbidity and lighting level of every cohort."""
+    return [f"{TARGETS_STEM}.{ext}" for ext in ("tex", "md", "csv")]
+
+
 def all_episode_logs(config: Mapping[str, Any]) -> list[str]:
     """Every planner's frozen logs, planners in config order (the margins table's input)."""
     return [log for p in planner_names(config) for log in episode_logs(config, p)]
@@ -158,4 +168,5 @@ def final_targets(config: Mapping[str, Any]) -> list[str]:
         out += [score_file(config, p, s) for s in settings(config)]
     out += list(sensitivity_outputs().values())
     out += margins_outputs()
+    out += targets_outputs()
     return out

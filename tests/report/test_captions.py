@@ -20,6 +20,7 @@ REFERENCED = (
     "fig_sensitivity.rst",
     "fig_completion_by_condition.rst",
     "fig_confusion.rst",
+    "fig_failures.rst",
 )
 
 

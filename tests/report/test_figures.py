@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from coralplan import tables
 from coralplan.report import figures
 
 
@@ -179,12 +180,12 @@ def test_completion_by_condition_follows_the_config_order_not_the_alphabet():
     ticks = [[t.get_text() for t in ax.get_xticklabels()] for ax in fig.axes]
     assert ticks == [orders["target"], orders["turbidity"], orders["lighting"]]
     # a level the config does not name comes last; no order at all: sorted
-    assert figures.ordered_levels(["b", "high", "clear", None], orders["turbidity"]) == [
+    assert tables.ordered_levels(["b", "high", "clear", None], orders["turbidity"]) == [
         "clear",
         "high",
         "b",
     ]
-    assert figures.ordered_levels(["low", "clear"]) == ["clear", "low"]
+    assert tables.ordered_levels(["low", "clear"]) == ["clear", "low"]
 
 
 def test_confusion_counts_with_rejected_predictions():
@@ -261,3 +262,101 @@ def test_trajectories_draw_the_executor_only_cohort_by_default():
     cfg["report"]["trajectories"]["planner"] = None
     cfg["sim"]["planners"] = cfg["sim"]["planners"][:1]
     assert rt.trajectories_planner(cfg) == "coralplan_seed42"
+
+
+# ----------------------------------------------------------------- failures
+
+
+def failure_scores() -> pd.DataFrame:
+    rows = [
+        # id, executable, executed, K, keeping_pass, coverage_measure, coverage_pass
+        ("k1", True, "orbit", 0.40, False, 170.0, True),
+        ("k2", True, "patch", 0.70, False, 0.50, False),  # fails keeping and hold
+        ("k3", True, "survey", 0.10, False, 4.1, True),
+        ("s1", True, "orbit", 1.0, True, 120.0, False),
+        ("h1", True, "patch", 1.0, True, 0.62, False),
+        ("ok", True, "survey", 1.0, True, 4.1, True),
+    ]
+    cols = ["episode_id", "executable", "executed_primitive", "K", "keeping_pass",
+            "coverage_measure", "coverage_pass"]  # fmt: skip
+    return pd.DataFrame(rows, columns=cols).assign(O=lambda f: 0)
+
+
+def test_failure_kinds_and_rule_based_choice():
+    assert figures.failure_kinds(failure_scores().iloc[1]) == ["keeping", "hold"]
+    assert figures.failure_kinds(failure_scores().iloc[5]) == []
+    planner = failure_scores().iloc[:1].assign(episode_id="n1", executable=False)
+    picks = figures.choose_failure_episodes({"ref": failure_scores(), "p": planner}, per_kind=2)
+    # keeping: K 0.10 (worst), 0.40, 0.70 -> the worst and the nearest miss
+    assert picks["keeping"] == [("ref", "k3"), ("ref", "k2")]
+    assert picks["hold"] == [("ref", "k2"), ("ref", "h1")]
+    assert picks["sweep"] == [("ref", "s1")]
+    assert picks["span"] == []
+    assert picks["non-executable"] == [("p", "n1")]
+
+
+def failure_frames(n: int = 20, iou_low_at: int = 12) -> pd.DataFrame:
+    from coralplan.scoring.masks import rle_encode
+
+    h, w = 12, 16
+    ref = np.zeros((h, w), bool)
+    ref[3:9, 4:12] = True
+    obs_rle, ref_rle = [], []
+    for i in range(n):
+        obs = np.roll(ref, 6 if i == iou_low_at else 0, axis=1)
+        obs_rle.append(rle_encode(obs))
+        ref_rle.append(rle_encode(ref))
+    return pd.DataFrame(
+        {
+            "frame": np.arange(n, dtype=np.int32),
+            "t": np.arange(n) * 0.2,
+            "valid": True,
+            "post_transient": np.arange(n) >= 2,
+            "obs_rle": obs_rle,
+            "ref_rle": ref_rle,
+            "mask_h": np.int32(h),
+            "mask_w": np.int32(w),
+            "azimuth_deg": np.linspace(0.0, 120.0, n),
+            "distance_m": 0.30 + 0.08 * np.sin(np.arange(n)),
+            "survey_s_m": np.linspace(0.0, 3.0, n),
+        }
+    )
+
+
+def test_failures_figure_masks_measures_and_empty_kinds(tmp_path):
+    from coralplan.scoring.metrics import Criteria
+
+    scores = failure_scores().set_index("episode_id")
+    frames = failure_frames()
+    chosen = {
+        "keeping": [("ref", frames, {"episode_id": "k3"}, scores.loc["k3"].to_dict())],
+        "hold": [("ref", frames, {"episode_id": "h1"}, scores.loc["h1"].to_dict())],
+        "sweep": [("ref", frames, {"episode_id": "s1"}, scores.loc["s1"].to_dict())],
+        "span": [],
+        "non-executable": [
+            (
+                "p",
+                frames.assign(post_transient=False),
+                {"episode_id": "n1"},
+                {**scores.loc["k1"].to_dict(), "executable": False},
+            ),
+        ],  # fmt: skip
+    }
+    fig = figures.failures(chosen, Criteria(), ["ref", "p"])
+    text = _texts(fig)
+    assert "span: no failed episode of this kind in ref, p" in text
+    assert "keeping: K 0.10 < 0.8" in text
+    assert "sweep: span 120.0° < 150°" in text
+    assert "hold: hold 0.62 < 0.8 within 5 cm" in text
+    assert "non-executable: not executable: O = 0 by rule" in text
+    # keeping shows the lowest-IoU scored frame (the shifted mask, frame 12)
+    assert "ref: k3\nframe 12, IoU 0.14" in text
+    # the mask image: reference-only pixels sand, both white, observed-only teal
+    img = figures.mask_overlay(frames.iloc[12])
+    assert tuple(img[5, 5]) == tuple(figures.REF_RGB)
+    assert tuple(img[5, 11]) == tuple(figures.BOTH_RGB)
+    assert tuple(img[5, 15]) == tuple(figures.OBS_RGB)
+    out = figures.save_figure(fig, [tmp_path / "a.png"], dpi=60)
+    fig2 = figures.failures(chosen, Criteria(), ["ref", "p"])
+    out2 = figures.save_figure(fig2, [tmp_path / "b.png"], dpi=60)
+    assert out[0].read_bytes() == out2[0].read_bytes()

@@ -165,6 +165,33 @@ rule report_fig_kc_panel:
         " --out {output.png} {output.pdf} > {log} 2>&1"
 
 
+# A few failed episodes of each kind: masks of one frame (decoded from the logs' RLE)
+# and the failing measure over time; reads the logs, never re-simulates.
+rule report_fig_failures:
+    input:
+        unpack(lambda wc: RT.figure_inputs(config, "failures")),
+    output:
+        png=report(
+            f"{L.FIG_DIR}/failures.png",
+            caption="../report/fig_failures.rst",
+            category="Figures",
+        ),
+        pdf=f"{L.FIG_DIR}/failures.pdf",
+    log:
+        "results/logs/report/fig_failures.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=1500,
+    params:
+        cfg=R_JOB["failures"],
+        cohorts=RT.failure_args(config),
+    shell:
+        "python -m coralplan.report --threads {threads} fig-failures --config-json {params.cfg:q}"
+        " {params.cohorts} --out {output.png:q} {output.pdf:q} > {log:q} 2>&1"
+
+
 rule report_fig_confusion:
     input:
         unpack(lambda wc: RT.figure_inputs(config, "confusion_seed42")),

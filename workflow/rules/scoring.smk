@@ -14,6 +14,14 @@ SC_SENS_CFG = json.dumps(
     sort_keys=True,
 )
 SC_DEFAULT = ST.default_planner(config)
+# The per-target table orders its levels as the config does.
+SC_TARGETS_CFG = json.dumps(
+    {
+        **json.loads(SC_CFG),
+        "sim": {k: config["sim"][k] for k in ("targets", "turbidity", "lighting")},
+    },
+    sort_keys=True,
+)
 
 
 wildcard_constraints:
@@ -26,9 +34,10 @@ localrules:
     scoring_sim_table_exec_planner,
 
 
-# execution_margins.* would also match execution_{planner}.* (no planner may be
-# named "margins": coralplan.sim.targets.planner_names).
+# execution_margins.* and execution_targets.* would also match execution_{planner}.*
+# (no planner may be named so: coralplan.sim.targets.planner_names).
 ruleorder: scoring_sim_table_margins > scoring_sim_table_exec_planner
+ruleorder: scoring_sim_table_targets > scoring_sim_table_exec_planner
 
 
 rule scoring_sim:
@@ -144,6 +153,34 @@ rule scoring_sim_table_margins:
     shell:
         "python -m coralplan.scoring table-margins --threads {threads} --config-json {params.cfg:q} --stem {params.stem}"
         " --planners {params.planners} --logs {input.logs} > {log} 2>&1"
+
+
+# Completion per target, turbidity and lighting level, executor-only and planners.
+rule scoring_sim_table_targets:
+    input:
+        scores=[
+            ST.score_file(config, p, config["scoring"]["main_setting"])
+            for p in ST.planner_names(config)
+        ],
+    output:
+        tables=ST.targets_outputs(),
+    log:
+        "results/logs/scoring/execution_targets.log",
+    conda:
+        "../envs/coralplan.yaml"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=2,
+    params:
+        cfg=SC_TARGETS_CFG,
+        planners=ST.planner_names(config),
+        kinds=[ST.planner_spec(config, p)["kind"] for p in ST.planner_names(config)],
+        stem=lambda w, output: os.path.splitext(output.tables[0])[0],
+    shell:
+        "python -m coralplan.scoring table-targets --threads {threads} --config-json {params.cfg:q}"
+        " --stem {params.stem:q} --planners {params.planners:q} --kinds {params.kinds:q}"
+        " --scores {input.scores:q} > {log:q} 2>&1"
 
 
 rule scoring_sim_table_sensitivity:

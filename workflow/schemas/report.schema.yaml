@@ -10,8 +10,8 @@ properties:
     description: stages whose outputs the comparison and the figures read (each only while its config section is present and enabled)
   figures:
     type: array
-    items: {type: string, enum: [orbit_sweep, trajectories, kc_panel, sensitivity, completion_by_condition, confusion_seed42]}
-    default: [orbit_sweep, trajectories, kc_panel, sensitivity, completion_by_condition, confusion_seed42]
+    items: {type: string, enum: [orbit_sweep, trajectories, kc_panel, sensitivity, completion_by_condition, confusion_seed42, failures]}
+    default: [orbit_sweep, trajectories, kc_panel, sensitivity, completion_by_condition, confusion_seed42, failures]
     description: figures to build under results/figures/ (PNG + PDF each)
   dpi:
     type: integer
@@ -46,6 +46,23 @@ properties:
         minItems: 1
         default: null
         description: "episodes of report.trajectories.planner drawn top-down in results/figures/trajectories.png; null = by rule: for each executed primitive, the episode with the smallest coverage measure (ties: smaller id)"
+  failures:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      planners:
+        type: [array, "null"]
+        items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
+        minItems: 1
+        default: null
+        description: "sim planners whose failed episodes results/figures/failures.png draws from; null = the executor-only cohort (first sim planner of kind reference) and report.sim_planner"
+      per_kind:
+        type: integer
+        minimum: 1
+        maximum: 4
+        default: 2
+        description: "failed episodes drawn per failure kind (keeping, sweep, hold, span, non-executable), picked by rule evenly from the worst to the nearest miss"
   orbit_sweep:
     type: object
     additionalProperties: false
