@@ -36,3 +36,11 @@ sim:
 # Hardware CI subset: 1 target x 3 primitives x 1 repetition (short sim episodes above).
 hardware:
   pairs: {targets: [T1], primitives: [orbit, patch, survey], repetitions: 1}
+
+# Assumption sensitivity on the subset (`snakemake --configfile config/ci.yaml
+# results/tables/assumptions.csv`): two keys, two values each (the config's own
+# value reuses the executor-only cohort), 3 episodes per new value.
+assumptions:
+  entries:
+    - {name: tether_pull, key: tether.pull_n, values: [1.0, 3.0], range: "0-3 N (see config.yaml)", rationale: CI check}
+    - {name: nav_latency, key: navigation.latency_s, values: [0.03, 0.1], range: "10-100 ms (see config.yaml)", rationale: CI check}

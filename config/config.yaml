@@ -137,6 +137,56 @@ sim:
     - {name: coralplan_seed42, kind: adapter, setting: full, seed: 42}
     - {name: reference, kind: reference}
 
+# Assumption sensitivity (beyond the paper; not in the default target):
+# `snakemake results/tables/assumptions.csv` reruns the executor-only suite
+# (144 episodes) once per value below with that one sim key set, the rest as
+# configured; a value equal to the config's reuses the default run's cohort. Each
+# entry: the dotted sim key, three or more values across the plausible range, where
+# the range comes from. Cost: see README.md ("Assumption sensitivity").
+assumptions:
+  decides_pp: 10.0
+  entries:
+    - name: tether_pull
+      key: tether.pull_n
+      values: [0.0, 1.0, 3.0]
+      range: "0-3 N, ASSUMPTION: a slack, neutrally buoyant Fathom tether pulls ~0; a handler keeping it taut from the deck a few newtons (no published figure; benchmarks/sim.py --tether-sweep)"
+      rationale: the pull is constant in size and points at the anchor, so it decides which approaches it helps or hinders
+    - name: tether_anchor
+      key: tether.anchor_m
+      values: [[0.0, -3.0, 2.0], [-3.0, -3.0, 2.0], [-5.0, 0.0, 2.0]]
+      range: "ASSUMPTION: where the tether leaves the deck: mid deck side (config), the deck side near T1, the end wall (x = -5 m, the earlier default)"
+      rationale: the anchor sets the pull's direction on every approach and hold
+    - name: current_mean
+      key: current.mean_mps
+      values: [[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.03, 0.0, 0.0]]
+      range: "0-3 cm/s along the colony row: indoor pool circulation (shared/notes: about 3 cm/s); the config assumes none"
+      rationale: a steady current loads the integrator as the tether does
+    - name: approach_speed
+      key: mapper.approach_speed_mps
+      values: [0.15, 0.25, 0.4]
+      range: "0.15-0.4 m/s, ASSUMPTION: a cautious approach near a colony up to a usual BlueROV2 cruising speed"
+      rationale: a faster approach lags more and winds the integral up before the hold
+    - name: orbit_arc
+      key: mapper.orbit.arc_deg
+      values: [165.0, 180.0, 210.0]
+      range: "165-210 deg commanded, ASSUMPTION: the margin an operator commands over the 150 deg criterion"
+      rationale: orbit passes are decided by the commanded arc less the wall cut and the unscored transient
+    - name: survey_length
+      key: mapper.survey.length_m
+      values: [3.8, 4.4, 5.0]
+      range: "3.8-5.0 m commanded, ASSUMPTION: around the 3.5-4.0 m span criteria of Table III in a 10 m pool"
+      rationale: the measured span follows the commanded length, so it decides Table III's survey rows
+    - name: controller_bandwidth
+      key: controller.omega_pos
+      values: [1.0, 2.0, 3.0]
+      range: "1-3 rad/s closed-loop position bandwidth, ASSUMPTION: well below the thrusters' 13.2 rad/s pole (von Benzon et al. 2022)"
+      rationale: the bandwidth sets the lag on the approach and the hold error under the tether and current
+    - name: nav_latency
+      key: navigation.latency_s
+      values: [0.01, 0.03, 0.1]
+      range: "10-100 ms capture to controller, ASSUMPTION: motion capture and wired network (10 ms) up to a loaded middleware or serial link (100 ms)"
+      rationale: latency erodes the phase margin of the position loop
+
 # Hardware: the 36 matched simulation-hardware pairs (Table IV). With logs_dir
 # null an emulated pool twin writes the logs; its results are labelled
 # "emulated hardware (pool twin)" everywhere, never as a physical ROV.

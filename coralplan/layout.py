@@ -91,6 +91,25 @@ def score_file(cohort: str, setting: str) -> str:
     return f"{SCORING_DIR}/{cohort}/{setting}.parquet"
 
 
+# Assumption cohorts (results/tables/assumptions.*): the executor-only suite rerun with
+# one sim key set to one value, under results/sim/assumptions/<name>/<value label>/.
+ASSUMPTIONS_DIR = f"{SIM_DIR}/assumptions"
+ASSUMPTIONS_SCORING_DIR = f"{SCORING_DIR}/assumptions"
+ASSUMPTIONS_STEM = f"{TABLES_DIR}/assumptions"
+
+
+def assumption_dir(name: str, label: str) -> str:
+    return f"{ASSUMPTIONS_DIR}/{name}/{label}"
+
+
+def assumption_episode_log(name: str, label: str, planner: str, episode_id: str) -> str:
+    return f"{assumption_dir(name, label)}/{planner}/episodes/{episode_id}.parquet"
+
+
+def assumption_score_file(name: str, label: str, setting: str) -> str:
+    return f"{ASSUMPTIONS_SCORING_DIR}/{name}/{label}/{setting}.parquet"
+
+
 def hw_frame(episode_id: str) -> str:
     """The initial on-board frame the hardware stage's batched planner reads."""
     return f"{HW_FRAMES_DIR}/{episode_id}.png"

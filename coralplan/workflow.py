@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +56,7 @@ def validate_config(config: dict[str, Any], basedir: str | Path | None = None) -
         if sub.exists() and isinstance(config.get(section), dict):
             _check(config[section], load_schema(section, schema_dir), section)
     _check_cross_keys(config)
+    _check_assumptions(config, schema_dir)
     return config
 
 
@@ -80,6 +82,89 @@ def _check_cross_keys(config: dict[str, Any]) -> None:
             "config key 'planner.pretrain.seed': must differ from data.generator.seed "
             "(the pretraining scenes must not repeat CoralVLM's)"
         )
+
+
+# Sim keys that define which episodes exist (the suite) or what is read beside the
+# episodes, not how an episode runs: an assumption cohort keeps the suite.
+SUITE_KEYS = ("targets", "turbidity", "lighting", "primitives", "unlabelled", "task_texts",
+              "planners", "sensitivity")  # fmt: skip
+LABEL_PATTERN = re.compile(r"^[A-Za-z0-9._-]+$")
+
+
+def sim_key_value(sim: dict[str, Any], key: str) -> Any:
+    """The value at dotted path `key` of the sim config; KeyError naming the missing part."""
+    node: Any = sim
+    for depth, part in enumerate(key.split(".")):
+        if not isinstance(node, dict) or part not in node:
+            raise KeyError(".".join(key.split(".")[: depth + 1]))
+        node = node[part]
+    return node
+
+
+def with_sim_key(sim: dict[str, Any], key: str, value: Any) -> dict[str, Any]:
+    """A deep copy of the sim config with dotted path `key` set to `value`."""
+    out = json.loads(json.dumps(sim))
+    *parents, leaf = key.split(".")
+    node = out
+    for part in parents:
+        node = node[part]
+    node[leaf] = json.loads(json.dumps(value))
+    return out
+
+
+def value_label(value: Any) -> str:
+    """A value's name in paths and tables: 0.03 -> '0.03', [0, -3, 2] -> '0_-3_2',
+    true -> 'true' (checked to be a plain file name)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list):
+        return "_".join(value_label(v) for v in value)
+    return str(value)
+
+
+def _check_assumptions(config: dict[str, Any], schema_dir: Path) -> None:
+    """Every assumption entry names an existing sim key outside the suite, and each of
+    its values gives a valid sim config (the sim schema and the cross-key rules),
+    with a distinct path-safe label."""
+    section = config.get("assumptions")
+    if not isinstance(section, dict) or not isinstance(config.get("sim"), dict):
+        return
+    sim_schema = load_schema("sim", schema_dir)
+    names = [e["name"] for e in section["entries"]]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"config key 'assumptions.entries': duplicate names {names}")
+    for i, entry in enumerate(section["entries"]):
+        where = f"assumptions.entries[{i}] ({entry['name']})"
+        key = entry["key"]
+        if key.split(".")[0] in SUITE_KEYS:
+            raise ConfigError(
+                f"config key '{where}.key': 'sim.{key}' defines the episode suite, not an "
+                f"assumption of its execution (not one of sim.{', sim.'.join(SUITE_KEYS)})"
+            )
+        try:
+            sim_key_value(config["sim"], key)
+        except KeyError as exc:
+            raise ConfigError(
+                f"config key '{where}.key': 'sim.{key}' is not a key of the sim config "
+                f"('sim.{exc.args[0]}' does not exist)"
+            ) from None
+        labels = [value_label(v) for v in entry["values"]]
+        for j, (value, label) in enumerate(zip(entry["values"], labels, strict=True)):
+            repeated = labels.count(label) > 1 or entry["values"].count(value) > 1
+            if not LABEL_PATTERN.match(label) or repeated:
+                raise ConfigError(
+                    f"config key '{where}.values[{j}]': {value!r} gives the label '{label}', "
+                    "which is not a plain file name or repeats another value's"
+                )
+            overridden = {**config, "sim": with_sim_key(config["sim"], key, value)}
+            try:
+                _check(overridden["sim"], sim_schema, "sim")
+                _check_cross_keys(overridden)
+            except ConfigError as exc:
+                raise ConfigError(
+                    f"config key '{where}.values[{j}]': sim.{key} = {value!r} is not a valid "
+                    f"sim config: {exc}"
+                ) from None
 
 
 def _check_planner_base(base: str) -> None:

@@ -9,6 +9,7 @@ logs are read, never written. Every command takes its job's config as JSON
   table-exec     Table II of one planner and its four-way counts
   table-margins  execution margins of every planner's cohort
   table-targets  completion per target, turbidity and lighting level of every cohort
+  table-assumptions  executor-only completion under each value of each assumption
   table-sens     Table III, its group counts, the one-parameter grids and the orbit sweep
 """
 
@@ -24,7 +25,7 @@ from coralplan.commands import Commands
 from coralplan.io import read_parquet, write_parquet
 from coralplan.provenance import provenance
 from coralplan.scoring import rescore
-from coralplan.scoring.metrics import Criteria
+from coralplan.scoring.metrics import Criteria, settings_by_tightness
 from coralplan.tables import write_table
 
 log = logging.getLogger("coralplan.scoring")
@@ -100,6 +101,28 @@ def cmd_table_targets(args) -> None:
     write_table(args.stem, rescore.targets_table(cohorts, orders), prov)
 
 
+def cmd_table_assumptions(args) -> None:
+    """Executor-only completion under each value of each assumption (one cohort each)."""
+    config = args.config
+    section = config["assumptions"]
+    entries = section["entries"]
+    if not entries:
+        raise ValueError("config key 'assumptions.entries': no assumption to tabulate")
+    scores, labels = {}, {}
+    for name, label, setting, path in args.cohort:
+        scores[(name, label, setting)] = read_parquet(path)
+        if label not in labels.setdefault(name, []):
+            labels[name].append(label)
+    order = settings_by_tightness(config["scoring"]["settings"])
+    table, long = rescore.assumptions_table(
+        entries, scores, labels, order, config["scoring"]["main_setting"],
+        config["sim_values"], section["decides_pp"],
+    )  # fmt: skip
+    prov = provenance(config, source=sorted({p for *_, p in args.cohort}))
+    write_table(args.stem, table, prov)
+    rescore.write_csv(f"{args.stem}_long.csv", long, prov)
+
+
 def cmd_table_sens(args) -> None:
     config = args.config
     settings = config["scoring"]["settings"]
@@ -142,6 +165,11 @@ COMMANDS.add(
     required=("stem",),
     many=("planners", "kinds", "scores"),
 )
+command = COMMANDS.add("table-assumptions", cmd_table_assumptions, config=True, required=("stem",))
+command.add_argument(
+    "--cohort", nargs=4, action="append", required=True,
+    metavar=("ASSUMPTION", "VALUE", "SETTING", "SCORES"), help="one cohort's scores",
+)  # fmt: skip
 COMMANDS.add(
     "table-sens",
     cmd_table_sens,

@@ -344,6 +344,104 @@ def targets_table(
     return t
 
 
+# ----------------------------------------------------------------- assumptions
+
+
+def _label(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list):
+        return "[" + ", ".join(_label(v) for v in value) + "]"
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def assumptions_table(
+    entries: Sequence[Mapping[str, Any]],
+    scores: Mapping[tuple[str, str, str], pd.DataFrame],
+    labels: Mapping[str, Sequence[str]],
+    settings_order: Sequence[str],
+    main: str,
+    current: Mapping[str, Any],
+    decides_pp: float,
+) -> tuple[tables.Table, pd.DataFrame]:
+    """Executor-only observation completion under each value of each assumption.
+
+    `scores[(name, value label, setting)]`: the cohort's scores; `labels[name]`: the
+    value labels in the order of `entry['values']`; `current[name]`: the config's own
+    value. Per value: completion per reference group and overall at the main setting
+    (Table II) and overall at every other setting, loosest to tightest (Table III). The
+    last section gives each assumption's range across its values (max - min, percentage
+    points); a range over `decides_pp` is starred: that assumption decides that number.
+    Returns the table and its long form (one row per assumption, value, setting, group).
+    """
+    others = [s for s in settings_order if s != main]
+    long_rows = []
+    for entry in entries:
+        for value, label in zip(entry["values"], labels[entry["name"]], strict=True):
+            for setting in settings_order:
+                sc = scores[(entry["name"], label, setting)]
+                for group, sel in groups(sc):
+                    long_rows.append(dict(
+                        assumption=entry["name"], key=f"sim.{entry['key']}", value=label,
+                        config_value=bool(value == current.get(entry["name"])),
+                        setting=setting, group=group, n=len(sel), n_O=int(sel["O"].sum()),
+                    ))  # fmt: skip
+    long = pd.DataFrame(long_rows)
+    group_names = [g for g, _ in groups(next(iter(scores.values())))]
+    columns = ["Assumption", "Value", *group_names, *(f"Overall {s}" for s in others)]
+    t = tables.Table(
+        name="assumptions",
+        caption=(
+            "Assumption sensitivity (beyond the paper): executor-only observation completion "
+            "(every episode executes its reference primitive) when one assumed sim value is "
+            f"set across its plausible range, the rest as configured. Groups at the {main} "
+            "setting (Table II); the overall completion at the other acceptance settings "
+            "(Table III). The last section gives each assumption's range across its values "
+            f"in percentage points; * marks a range over {decides_pp:g} points: that "
+            "assumption decides the number."
+        ),
+        columns=columns,
+        colspec="@{}ll" + "c" * (len(columns) - 2) + "@{}",
+    )
+    ranges = []
+    for entry in entries:
+        name = entry["name"]
+        t.section(f"{name}: sim.{entry['key']}; range: {entry['range']}")
+        mine = long[long["assumption"] == name]
+        for value, label in zip(entry["values"], labels[name], strict=True):
+            rows = mine[mine["value"] == label].set_index(["setting", "group"])
+            cells = [rows.loc[(main, g)] for g in group_names]
+            cells += [rows.loc[(s, "Overall")] for s in others]
+            mark = " (config)" if value == current.get(name) else ""
+            t.add(name, _label(value) + mark, *(tables.fmt_count(c.n_O, c.n) for c in cells))
+        spans, decided = [], []
+        for col, (setting, group) in zip(
+            columns[2:], [(main, g) for g in group_names] + [(s, "Overall") for s in others],
+            strict=True,
+        ):  # fmt: skip
+            sel = mine[(mine["setting"] == setting) & (mine["group"] == group)]
+            rate = 100.0 * sel["n_O"] / sel["n"].where(sel["n"] > 0)
+            span = float(rate.max() - rate.min())
+            spans.append(span)
+            if span > decides_pp:
+                decided.append(col)
+        ranges.append((name, spans, decided))
+    t.section(f"Range across values (percentage points); * over {decides_pp:g}")
+    for name, spans, decided in ranges:
+        verdict = "decides " + ", ".join(decided) if decided else "decides nothing"
+        t.add(name, verdict, *(tables.fmt_num(v) + (" *" if v > decides_pp else "")
+                               for v in spans))  # fmt: skip
+    t.notes = [
+        "Decides Table II (a group at the main setting) or Table III (overall at a "
+        "setting): "
+        + (
+            "; ".join(f"{n} ({', '.join(d)})" for n, _, d in ranges if d)
+            or f"none (no range over {decides_pp:g} points)"
+        )
+    ]
+    return t, long
+
+
 def write_csv(path: str | Path, df: pd.DataFrame, prov: Mapping[str, Any]) -> None:
     io.write_text(
         path,

@@ -12,13 +12,16 @@ covers every planner.
 
 from __future__ import annotations
 
+import shlex
 from collections.abc import Mapping
 from typing import Any
 
 from coralplan import layout
 from coralplan.layout import SCORING_DIR, TABLES_DIR
 from coralplan.planner import targets as pt
-from coralplan.sim.manifest import episode_id, episode_ids
+from coralplan.sim import plans
+from coralplan.sim.manifest import build_manifest, episode_id, episode_ids
+from coralplan.workflow import sim_key_value, value_label, with_sim_key
 
 SCENE = layout.SIM_SCENE
 MANIFEST = layout.SIM_MANIFEST
@@ -170,3 +173,127 @@ def final_targets(config: Mapping[str, Any]) -> list[str]:
     out += margins_outputs()
     out += targets_outputs()
     return out
+
+
+# ----------------------------------------------------------------- assumption cohorts
+# `assumptions.entries` (results/tables/assumptions.*, not in the default target): the
+# executor-only suite rerun once per value of one sim key, through the sim and scoring
+# rules themselves (workflow/rules/assumptions.smk: `use rule ... with:`), each job
+# getting the sim config with that one key overridden.
+
+
+def assumption_entries(config: Mapping[str, Any]) -> list[dict[str, Any]]:
+    return list((config.get("assumptions") or {}).get("entries", []))
+
+
+def assumption_entry(config: Mapping[str, Any], name: str) -> dict[str, Any]:
+    for entry in assumption_entries(config):
+        if entry["name"] == name:
+            return entry
+    raise KeyError(f"assumption {name!r} is not in config assumptions.entries")
+
+
+def assumption_value(config: Mapping[str, Any], name: str, label: str) -> Any:
+    entry = assumption_entry(config, name)
+    for value in entry["values"]:
+        if value_label(value) == label:
+            return value
+    raise KeyError(f"assumption {name!r} has no value labelled {label!r}")
+
+
+def assumption_sim(config: Mapping[str, Any], name: str, label: str) -> dict[str, Any]:
+    """The sim config of one assumption cohort: this one key set to this one value."""
+    entry = assumption_entry(config, name)
+    return with_sim_key(config["sim"], entry["key"], assumption_value(config, name, label))
+
+
+def assumption_episode_config(config: Mapping[str, Any], name: str, label: str) -> dict:
+    """What the cohort's scene, manifest and episode jobs read (as `episode_config`)."""
+    return {"sim": episode_config({**config, "sim": assumption_sim(config, name, label)})}
+
+
+def assumption_planner_spec(planner: str) -> dict[str, Any]:
+    """Assumption cohorts are executor-only: every episode executes its reference primitive."""
+    return {"name": planner, "kind": plans.KIND, "setting": None, "seed": None}
+
+
+def assumption_batch_outputs(config: Mapping[str, Any]) -> list[str]:
+    """`batch_outputs` of an assumption cohort (wildcards assumption, value, planner,
+    target, primitive); the suite is the default run's (suite keys are not assumptions)."""
+    sim = config["sim"]
+    return [
+        layout.assumption_episode_log(
+            "{assumption}", "{value}", "{planner}",
+            episode_id("{target}", turb, light, "{primitive}"),
+        )
+        for turb in sim["turbidity"]
+        for light in sim["lighting"]
+    ]  # fmt: skip
+
+
+def labelled_episode_ids(config: Mapping[str, Any]) -> list[str]:
+    man = build_manifest(config["sim"])
+    return man.loc[man["labelled"].astype(bool), "episode_id"].tolist()
+
+
+def assumption_logs(config: Mapping[str, Any], name: str, label: str) -> list[str]:
+    """The labelled frozen logs of one assumption cohort (unlabelled recordings are
+    excluded from every score, so the cohort does not run them)."""
+    return [
+        layout.assumption_episode_log(name, label, plans.KIND, e)
+        for e in labelled_episode_ids(config)
+    ]
+
+
+def reference_planner(config: Mapping[str, Any]) -> str | None:
+    """The first sim planner of kind reference (the executor-only cohort), if any."""
+    for spec in planners(config):
+        if spec["kind"] == plans.KIND:
+            return spec["name"]
+    return None
+
+
+def reused_cohort(config: Mapping[str, Any], name: str, label: str) -> str | None:
+    """The default run's executor-only planner when this value is the config's own (its
+    episodes would be byte-identical), else None: that cohort is not simulated twice."""
+    ref = reference_planner(config)
+    entry = assumption_entry(config, name)
+    if ref is None or sim_key_value(config["sim"], entry["key"]) != assumption_value(
+        config, name, label
+    ):
+        return None
+    return ref
+
+
+def assumption_score_file(config: Mapping[str, Any], name: str, label: str, setting: str) -> str:
+    ref = reused_cohort(config, name, label)
+    if ref is not None:
+        return score_file(config, ref, setting)
+    return layout.assumption_score_file(name, label, setting)
+
+
+def assumption_cohorts(config: Mapping[str, Any]) -> list[tuple[str, str, str, str]]:
+    """(assumption, value label, setting, score file) of every cohort and setting, in
+    config order: the assumptions table's inputs."""
+    out = []
+    for entry in assumption_entries(config):
+        for value in entry["values"]:
+            label = value_label(value)
+            for setting in settings(config):
+                out.append((entry["name"], label, setting,
+                            assumption_score_file(config, entry["name"], label, setting)))  # fmt: skip
+    return out
+
+
+def assumption_cohort_args(config: Mapping[str, Any]) -> str:
+    """`--cohort NAME LABEL SETTING SCORES` for each of `assumption_cohorts`, shell-quoted."""
+    args = []
+    for cohort in assumption_cohorts(config):
+        args += ["--cohort", *cohort]
+    return " ".join(shlex.quote(a) for a in args)
+
+
+def assumptions_outputs() -> list[str]:
+    """The table (tex, md, csv) and its long form (one row per cohort, setting, group)."""
+    stem = layout.ASSUMPTIONS_STEM
+    return [f"{stem}.{ext}" for ext in ("tex", "md", "csv")] + [f"{stem}_long.csv"]

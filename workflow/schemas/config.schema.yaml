@@ -14,4 +14,5 @@ properties:
   hardware: {type: object}
   scoring: {type: object}
   report: {type: object}
+  assumptions: {type: object}
 required: [data, scoring]
