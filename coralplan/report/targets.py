@@ -44,20 +44,15 @@ FIGURE_KEYS = {
     # Levels in the config's order (clear < low < medium < high), not alphabetical.
     "completion_by_condition": (("sim", "targets"), ("sim", "turbidity"), ("sim", "lighting")),
     "confusion_seed42": (("report", "confusion"),),
+    # and the main setting's thresholds (job_config): a new setting reruns nothing
     "failures": (
-        *(
-            ("scoring", k)
-            for k in (
-                "iou_threshold",
-                "keeping_threshold",
-                "orbit_min_span_deg",
-                "patch_standoff_m",
-                "main_setting",
-                "settings",
-            )
-        ),
+        ("scoring", "iou_threshold"),
+        ("scoring", "keeping_threshold"),
+        ("scoring", "orbit_min_span_deg"),
+        ("scoring", "patch_standoff_m"),
+        ("scoring", "main_setting"),
         ("report", "failures"),
-    ),  # fmt: skip
+    ),
 }
 
 
@@ -76,6 +71,8 @@ def job_config(config: Mapping[str, Any], job: str) -> dict[str, Any]:
         keys = compare.config_keys()
     else:
         keys = [("report", "dpi"), *FIGURE_KEYS[job]]
+    if job == "failures":
+        keys.append(("scoring", "settings", config["scoring"]["main_setting"]))
     return config_subset(dict(config), [*keys, *PROVENANCE_KEYS])
 
 
