@@ -90,6 +90,15 @@ def test_extra_planner_gets_its_own_table_and_cohort():
     assert targets.cohort_planner(cfg, "sim-keyword") == "keyword"
 
 
+def test_table_names_are_reserved_planner_names():
+    for name in ("margins", "targets"):
+        cfg = config(planners=[{"name": "coralplan_seed42", "kind": "adapter", "setting": "full", "seed": 42},
+                               {"name": name, "kind": "keyword"}])  # fmt: skip
+        with pytest.raises(ValueError, match=f"'{name}' is reserved"):
+            targets.planner_names(cfg)
+    assert "results/tables/execution_targets.md" in targets.final_targets(config())
+
+
 def test_unknown_levels_fail_with_the_key():
     with pytest.raises(KeyError, match="sim.turbidity"):
         manifest.build_manifest(config(turbidity=["clear", "soup"])["sim"])
