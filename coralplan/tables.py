@@ -106,6 +106,10 @@ def _tex_escape(text: str) -> str:
     return re.sub(r"[&%_#$]", lambda m: _TEX_SPECIAL[m.group()], text)
 
 
+# For header lines a caller writes itself (Table.tex_header).
+tex_escape = _tex_escape
+
+
 def _tex_cell(text: str, bold: bool) -> str:
     if "±" in text:
         mean, sd = (part.strip() for part in text.split("±"))

@@ -304,7 +304,8 @@ def targets_table(
         columns += [f"{cohort_label(planner, kind)}: {g}" for g in [*labels, "Overall"]]
         start = 3 + i * (len(prims) + 1)
         header_top.append(
-            f"\\multicolumn{{{len(prims) + 1}}}{{c}}{{{cohort_label(planner, kind)}}}"
+            f"\\multicolumn{{{len(prims) + 1}}}{{c}}"
+            f"{{{tables.tex_escape(cohort_label(planner, kind))}}}"
         )
         rules.append(f"\\cmidrule(lr){{{start}-{start + len(prims)}}}")
     sub = " & ".join(["Level", "Ep.", *([*labels, "Overall"] * len(cohorts))])

@@ -34,10 +34,10 @@ def test_per_level_counts_config_order_and_executor_first(tmp_path):
     ref = scores(lambda r: r["target"] == "T2" and r["reference_primitive"] == "patch")
     planner = scores(lambda r: r["turbidity"] == "high")
     table = rescore.targets_table(
-        [("seed42", "adapter", planner), ("reference", "reference", ref)], ORDERS
+        [("seed_42", "adapter", planner), ("reference", "reference", ref)], ORDERS
     )
     assert table.columns[2] == "Executor only (reference): Orbit"
-    assert table.columns[6] == "Planner seed42: Orbit"
+    assert table.columns[6] == "Planner seed_42: Orbit"
     rows = {r.cells[0]: r.cells for r in table.rows if isinstance(r, tables.Row)}
     # T2: 8 episodes per group; executor-only patch 0/8, planner loses its 2 high ones
     assert rows["T2"][1] == "24"
@@ -53,6 +53,7 @@ def test_per_level_counts_config_order_and_executor_first(tmp_path):
     tex = paths[0].read_text()
     assert r"\multicolumn{4}{c}{Executor only (reference)}" in tex
     assert r"\cmidrule(lr){3-6}\cmidrule(lr){7-10}" in tex
+    assert r"\multicolumn{4}{c}{Planner seed\_42}" in tex
     csv = pd.read_csv(paths[2], comment="#")
     assert list(csv["section"].unique()) == [
         "By target",
