@@ -106,6 +106,10 @@ def _tex_escape(text: str) -> str:
     return re.sub(r"[&%_#$]", lambda m: _TEX_SPECIAL[m.group()], text)
 
 
+# For header lines a caller writes itself (Table.tex_header).
+tex_escape = _tex_escape
+
+
 def _tex_cell(text: str, bold: bool) -> str:
     if "±" in text:
         mean, sd = (part.strip() for part in text.split("±"))
@@ -187,6 +191,14 @@ def render_csv(table: Table, provenance: Mapping[str, Any]) -> str:
         else:
             writer.writerow([section, *row.cells])
     return buf.getvalue()
+
+
+def ordered_levels(values: Sequence[Any], order: Sequence[str] = ()) -> list[str]:
+    """The levels present in `values` in the config's order (`sim.targets`,
+    `sim.turbidity`: clear < low < medium < high, `sim.lighting`), never alphabetical;
+    a level the order does not name follows, sorted. Missing values are dropped."""
+    present = {str(v) for v in values if v is not None and v == v}
+    return [o for o in order if o in present] + sorted(present - set(order))
 
 
 def csv_provenance_header(provenance: Mapping[str, Any]) -> str:
