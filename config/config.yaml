@@ -81,7 +81,9 @@ sim:
   # cameras cover well (|x| <= 3.5 m, |y| <= 2 m); neighbours are 1.9-2.0 m
   # apart centre to centre, the least that lets the vehicle hold the 1.0 m orbit
   # standoff around one colony (its centre ~1.17 m out, hull half-diagonal
-  # 0.31 m) and still clear the next colony's footprint (~0.23 m) by ~0.2 m;
+  # 0.31 m) and still clear the next colony's footprint (~0.23 m) by ~0.2 m
+  # (reasoned with the standard frame; the Heavy's 0.575 m width makes the
+  # half-diagonal 0.39 m, which cuts some orbits: docs/vehicle_model.md);
   # the spacing is irregular, not a grid, and yaws are arbitrary, as placed.
   layout:
     id: pool-b

@@ -73,12 +73,35 @@ def _check_cross_keys(config: dict[str, Any]) -> None:
     total = sum(fractions.values())
     if abs(total - 1.0) > 1e-9:
         raise ConfigError(f"config key 'data.split.fractions': fractions sum to {total}, not 1")
+    _check_tether(config.get("sim") or {})
     _check_planner_base(config["planner"]["base"])
     _check_logs_dir((config.get("hardware") or {}).get("logs_dir"))
     if config["planner"]["pretrain"]["seed"] == data["generator"]["seed"]:
         raise ConfigError(
             "config key 'planner.pretrain.seed': must differ from data.generator.seed "
             "(the pretraining scenes must not repeat CoralVLM's)"
+        )
+
+
+def _check_tether(sim: dict[str, Any]) -> None:
+    """A tether cannot pay out more than reaches across the pool: a longer one would
+    never go taut, so its length would decide nothing while looking like a setting.
+    And the mocap rigid body cannot need more markers than its tree has."""
+    nav = sim.get("navigation") or {}
+    if "min_markers" in nav and nav["min_markers"] > len(nav["marker_tree_m"]):
+        raise ConfigError(
+            f"config key 'sim.navigation.min_markers': {nav['min_markers']} is more than the "
+            f"{len(nav['marker_tree_m'])} markers of sim.navigation.marker_tree_m"
+        )
+    pool, tether = sim.get("pool"), sim.get("tether")
+    if not pool or not tether:
+        return
+    diagonal = (pool["length_m"] ** 2 + pool["width_m"] ** 2 + pool["depth_m"] ** 2) ** 0.5
+    if tether["length_m"] > diagonal:
+        raise ConfigError(
+            f"config key 'sim.tether.length_m': {tether['length_m']} m is longer than the "
+            f"pool's diagonal ({diagonal:.2f} m for sim.pool {pool['length_m']} x "
+            f"{pool['width_m']} x {pool['depth_m']} m)"
         )
 
 

@@ -30,6 +30,10 @@ def test_default_config_is_valid_and_gets_defaults(config):
         (lambda c: c["data"]["split"]["fractions"].update(train=0.7), "data.split.fractions"),
         (lambda c: c["data"].update(source="release"), "data.release.root"),
         (lambda c: c["planner"].update(base="/nonexistent/Qwen2.5-VL-7B"), "planner.base"),
+        # A tether longer than the pool's diagonal (10 x 6 x 2 m: 11.83 m), a negative pull.
+        (lambda c: c["sim"]["tether"].update(length_m=12.0), "sim.tether.length_m"),
+        (lambda c: c["sim"]["tether"].update(pull_n=-0.5), "sim.tether.pull_n"),
+        (lambda c: c["sim"]["navigation"].update(min_markers=5), "sim.navigation.min_markers"),
     ],
 )
 def test_bad_keys_name_the_key(config, mutate, key):

@@ -352,7 +352,7 @@ class TwinSensors:
     def navigation(self, sim: Mapping[str, Any]) -> MocapNavigation:
         """The controller's mocap stream, on a generator of its own."""
         rng = np.random.default_rng([self.noise_seed, 1])
-        return MocapNavigation(twin_navigation(sim, self.twin), rng)
+        return MocapNavigation(twin_navigation(sim, self.twin), rng, scene.colony_spheres(sim))
 
     def _mocap_poses(self, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         twin = self.twin

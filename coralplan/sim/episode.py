@@ -409,12 +409,13 @@ def _segment(name, t0, t1, budget, status) -> dict[str, Any]:
 def disturbances(sim: dict[str, Any], seed: int, current_mean=None):
     """Seeded per-episode navigation noise and current, and the tether (`sim.navigation`,
     `sim.current`, `sim.tether`). The streams are independent of the start-pose draw."""
-    nav = MocapNavigation(sim["navigation"], np.random.default_rng([seed, 0x4E41]))
+    colonies = scene.colony_spheres(sim)
+    nav = MocapNavigation(sim["navigation"], np.random.default_rng([seed, 0x4E41]), colonies)
     cur = dict(sim["current"])
     if current_mean is not None:
         cur["mean_mps"] = current_mean
     current = GaussMarkovCurrent(cur, np.random.default_rng([seed, 0xC0]))
-    return nav, current, Tether(sim["tether"])
+    return nav, current, Tether(sim["tether"], colonies)
 
 
 def run_episode(

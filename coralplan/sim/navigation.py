@@ -7,9 +7,16 @@ the true state:
 - the vehicle's rigid body is sampled every `1 / rate_hz` with Gaussian position
   noise (`pos_sd_m`) and a Gaussian rotation-vector noise (`rot_sd_deg`);
 - a sample reaches the controller `latency_s` after it was taken;
-- occlusion bursts start as a Poisson process (`dropout_per_s`) and last a
-  uniform `dropout_s` range; an occluded sample is lost and the estimate holds
-  the last received one;
+- pose-dependent occlusion (`MarkerOcclusion`): the vehicle's marker tree
+  (`marker_tree_m`, body frame) is tracked only while at least `min_markers` of
+  its markers are each seen by at least `min_cameras_per_marker` of the pool's
+  cameras (`cameras_m`, world); a camera sees a marker when it lies within
+  `marker_cone_deg` of the tree's up axis (the hull hides the rest: the tree
+  faces away) and the line of sight misses every colony's bounding sphere;
+- plus a small random component for what geometry does not model (bubbles,
+  reflections, marker swaps): bursts start as a Poisson process
+  (`dropout_per_s`) and last a uniform `dropout_s` range; an occluded sample is
+  lost and the estimate holds the last received one;
 - velocity is an exponential moving average (weight `velocity_filter`) of the
   differences between consecutive received samples;
 - body rates come from the gyro: true rate plus Gaussian noise (`gyro_sd_rad_s`).
@@ -62,6 +69,67 @@ def dropouts(n: int, rate_hz: float, per_s: float, burst_s: tuple[float, float],
     return occ
 
 
+class MarkerOcclusion:
+    """Line-of-sight test of the vehicle's marker tree against the pool's cameras.
+
+    `params` holds cameras_m, marker_tree_m, marker_cone_deg, min_cameras_per_marker
+    and min_markers (`config.sim.navigation`); `colonies` is a sequence of (centre
+    (3,), radius) bounding spheres (`scene.colony_spheres`) that block a sight line
+    passing through them.
+    """
+
+    def __init__(self, params: Mapping[str, Any], colonies=()):
+        self.cameras = np.asarray(params["cameras_m"], float).reshape(-1, 3)
+        self.markers = np.asarray(params["marker_tree_m"], float).reshape(-1, 3)
+        self.cos_cone = float(np.cos(np.radians(params["marker_cone_deg"])))
+        self.min_cameras = int(params["min_cameras_per_marker"])
+        self.min_markers = int(params["min_markers"])
+        self.centres = np.array([c for c, _ in colonies], float).reshape(-1, 3)
+        self.radii = np.array([r for _, r in colonies], float)
+        # A sight line whose both ends lie above every sphere's top misses them all
+        # (height is linear along it): the exact shortcut of the usual case.
+        self.top = float((self.centres[:, 2] + self.radii).max()) if len(self.radii) else -np.inf
+        self.camera_floor = float(self.cameras[:, 2].min())
+        self.cam2 = (self.cameras * self.cameras).sum(axis=1)
+        # Shortcut of the usual case, exact: with every marker below every camera and
+        # above every sphere, a sight line rises (within 90 deg of the vertical) and
+        # misses the colonies, so a tree tilted less than cone - 90 deg sees them all.
+        self.marker_list = self.markers.tolist()
+        margin = np.radians(float(params["marker_cone_deg"]) - 90.0)
+        self.cos_margin = float(np.cos(margin)) if margin > 0 else 2.0  # 2: never
+        enough = len(self.markers) >= self.min_markers and len(self.cameras) >= self.min_cameras
+        self.shortcut = enough and self.camera_floor > self.top
+
+    def seen(self, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
+        """(markers, cameras) bool: which camera sees which marker at this pose."""
+        mk = pos + self.markers @ rot.T  # (M, 3) world
+        # On (M, K) arrays, without the (M, K, 3) rays (this runs at the mocap rate):
+        # |c - m|^2 and (c - m) . up for every marker m and camera c.
+        cams, up = self.cameras, rot[:, 2]
+        dist2 = self.cam2[None] + (mk * mk).sum(axis=1)[:, None] - 2.0 * mk @ cams.T
+        facing = (cams @ up)[None] - (mk @ up)[:, None] > self.cos_cone * np.sqrt(dist2)
+        if min(self.camera_floor, float(mk[:, 2].min())) <= self.top:
+            ray = cams[None] - mk[:, None]  # (M, K, 3) marker -> camera
+            # Closest point of each sight line to each colony centre (M, K, C).
+            rel = self.centres[None, None] - mk[:, None, None]  # (M, 1, C, 3)
+            s = np.clip(np.einsum("mkj,mkcj->mkc", ray, rel) / dist2[..., None], 0.0, 1.0)
+            gap = rel - s[..., None] * ray[:, :, None]
+            blocked = (np.einsum("mkcj,mkcj->mkc", gap, gap) < self.radii**2).any(axis=2)
+            facing &= ~blocked
+        return facing
+
+    def tracked(self, pos: np.ndarray, rot: np.ndarray) -> bool:
+        """Whether the rigid body is solved at this pose (enough markers triangulated)."""
+        if self.shortcut and rot[2, 2] > self.cos_margin:
+            z = float(pos[2])
+            r20, r21, r22 = rot[2].tolist()
+            heights = [z + r20 * x + r21 * y + r22 * w for x, y, w in self.marker_list]
+            if max(heights) < self.camera_floor and min(heights) > self.top:
+                return True
+        per_marker = np.count_nonzero(self.seen(pos, rot), axis=1)
+        return int(np.count_nonzero(per_marker >= self.min_cameras)) >= self.min_markers
+
+
 @dataclass
 class Estimate:
     """What the controller knows at one instant (world frame; body rates)."""
@@ -76,14 +144,18 @@ class MocapNavigation:
     """Streaming motion capture with latency, noise, dropouts and hold-last.
 
     `params` holds rate_hz, latency_s, pos_sd_m, rot_sd_deg, dropout_per_s,
-    dropout_s, velocity_filter and gyro_sd_rad_s (`config.sim.navigation`).
+    dropout_s, velocity_filter, gyro_sd_rad_s and the occlusion keys of
+    `MarkerOcclusion` (`config.sim.navigation`); `colonies` the bounding spheres
+    that block sight lines.
     """
 
     BLOCK = 256  # samples whose noise is drawn at once
 
-    def __init__(self, params: Mapping[str, Any], rng: np.random.Generator):
+    def __init__(self, params: Mapping[str, Any], rng: np.random.Generator, colonies=()):
         self.p = dict(params)
         self.rng = rng
+        self.occlusion = MarkerOcclusion(self.p, colonies)
+        self.hidden = 0  # samples lost to the pose (the marker tree not tracked)
         self.period = 1.0 / float(self.p["rate_hz"])
         self._next_sample = 0.0
         self._block_i = self._gyro_i = self.BLOCK
@@ -121,6 +193,9 @@ class MocapNavigation:
         pos = pos_true + self._block_pos[j]
         rot = rot_true @ self._block_rot[j]
         received = t >= self._occluded_until
+        if not self.occlusion.tracked(pos_true, rot_true):
+            received = False
+            self.hidden += 1
         self.samples.append((t, pos, rot, received))
         if received:
             self._pending.append((t + p["latency_s"], t, pos, rot))

@@ -9,9 +9,13 @@ the pool's centre is the origin. The scene holds
   a `<id>_ref` site at the target reference point and a collision-only convex
   hull geom `<id>_collision`, so the vehicle hull collides with colonies as it
   does with the walls and the floor; `layout.rationale` is written beside them);
-- `rov`: the BlueROV2 Heavy (`vehicle.*`): a box hull carrying the published
-  rigid-body mass and inertia on slide x / y / z + ball joints (whose armature
-  `coralplan.sim.vehicle.Vehicle` sets to the added mass per DOF), eight
+- `rov`: the BlueROV2 Heavy (`vehicle.*`): a box hull (the Heavy's frame,
+  0.457 x 0.575 x 0.254 m) carrying the published rigid-body mass and inertia
+  on slide x / y / z + ball joints; the ball's armature is the added inertia
+  per body axis, and three fixed tendons `rov_added_{surge,sway,heave}` over the
+  world slides carry the translational added masses along the body axes
+  (`coralplan.sim.vehicle.Vehicle` sets their armature and keeps their
+  coefficients on the body axes every step), eight
   thruster sites driven by first-order-lag actuators (`filterexact`, time
   constant `thruster_tau_s`; ctrl = thrust target in N within the T200 curve's
   ends), four vectored horizontal thrusters and four vertical ones (the
@@ -159,6 +163,16 @@ def colony_footprints(sim: dict[str, Any]) -> dict[str, np.ndarray]:
     return out
 
 
+def colony_spheres(sim: dict[str, Any]) -> list[tuple[np.ndarray, float]]:
+    """(centre in world (3,), radius) per colony: the bounding sphere about its
+    reference point that holds the whole mesh (what the tether rests on and what
+    hides mocap markers; `coralplan.sim.vehicle.Tether`, `navigation.MarkerOcclusion`)."""
+    return [
+        (pos + colony.reference_point(), colony.bounding_radius)
+        for colony, pos, _ in target_bodies(sim).values()
+    ]
+
+
 def build_mjcf(sim: dict[str, Any]) -> str:
     """The pool scene as MJCF text (deterministic in the config)."""
     pool, veh, cam = sim["pool"], sim["vehicle"], sim["camera"]
@@ -260,8 +274,32 @@ def build_mjcf(sim: dict[str, Any]) -> str:
   <actuator>
     {chr(10).join("    " + m for m in motors).strip()}
   </actuator>
+  <!-- Added mass along the body axes: armature on a tendon whose coefficients are
+       the body axis in world components (rewritten every step by the plant). -->
+  <tendon>
+    {chr(10).join("    " + t for t in added_mass_tendons(veh["added_mass"])).strip()}
+  </tendon>
 </mujoco>
 """
+
+
+ADDED_MASS_TENDONS = tuple(f"{VEHICLE}_added_{axis}" for axis in ("surge", "sway", "heave"))
+
+
+def added_mass_tendons(added_mass) -> list[str]:
+    """Fixed tendons over the vehicle's world slides, one per body axis (coefficients
+    of the identity at yaw 0), with the surge / sway / heave added mass as armature.
+    The armature must be in the compiled model: with none, MuJoCo marks the body
+    "simple" and keeps its mass matrix diagonal, dropping the cross terms a rotated
+    tendon adds (measured, MuJoCo 4.0.1)."""
+    out = []
+    for i, name in enumerate(ADDED_MASS_TENDONS):
+        joints = "".join(
+            f'<joint joint="{VEHICLE}_{ax}" coef="{1 if j == i else 0}"/>'
+            for j, ax in enumerate("xyz")
+        )
+        out.append(f'<fixed name="{name}" armature="{_f(added_mass[i])}">{joints}</fixed>')
+    return out
 
 
 def compile_model(sim: dict[str, Any]):

@@ -2,21 +2,30 @@
 
 Plant (`Vehicle`, parameters in `config.sim.vehicle`, sources in docs/vehicle_model.md):
 - rigid body: mass and diagonal inertia on slide x / slide y / slide z + ball
-  joints (a free joint ignores armature in MuJoCo 4); the joints' armature is
-  the added mass per DOF. Surge and sway added masses sit on the world x / y
-  slides, so their mean is used on both (their 0.76 kg difference is neglected).
+  joints (a free joint ignores armature in MuJoCo 4). Added mass is Fossen's
+  diagonal M_A in the body frame: the ball's armature holds the added inertia
+  (its DOFs are body axes); the translational added masses (surge and sway kept
+  apart) are the armature of three fixed tendons over the world slides whose
+  coefficients are the body axes in world components, rewritten every step, so
+  MuJoCo's mass matrix holds R diag(X, Y, Z) R^T.
 - hydrodynamics (`Vehicle.apply_forces`, every physics step, through
   `xfrc_applied`): linear plus quadratic damping per body axis on the velocity
-  relative to the water, `-(D_l + D_q |nu_r|) nu_r`; buoyancy `rho g V` at the
-  centre of buoyancy `cob_above_com_m` above the centre of mass (restoring
-  roll/pitch torque); the tether force. MuJoCo's own fluid model is off
+  relative to the water, `-(D_l + D_q |nu_r|) nu_r`; the added-mass
+  Coriolis/centripetal force `-C_A(nu_r) nu_r` (Fossen 2011, eq. 6.43 for a
+  diagonal M_A; this includes the Munk moment) plus `M_A (omega x v_r)`, the
+  rate of the rotating world-frame added mass that MuJoCo does not know about
+  (its tendon coefficients change outside its equations); buoyancy `rho g V`
+  at the centre of buoyancy `cob_above_com_m` above the centre of mass
+  (restoring roll/pitch torque); the tether wrench. MuJoCo's own fluid model is off
   (density and viscosity 0 in the scene), so the damping is the published model.
 - thrusters (`Thrusters`): normalised command u in [-1, 1] -> PWM 1500 + 400 u ->
   thrust by the T200 curve at 12 V (`scene.T200Curve`: hard deadband near 1500 us,
   then a soft rise), then a first-order lag `thruster_tau_s` (MuJoCo `filterexact`).
 
-Disturbances: `GaussMarkovCurrent` (seeded per episode) and `Tether` (cable drag
-plus a constant pull towards its deck anchor whose magnitude is an assumption).
+Disturbances: `GaussMarkovCurrent` (seeded per episode) and `Tether` (a
+hand-tended cable of a paid-out length from its deck anchor to an attachment
+point off the centre of mass: the tender's pull, a stop when the length runs
+out, drag that grows with the paid-out length, and snags on colonies).
 
 Controller (`WaypointController`): position PID with velocity, acceleration and
 quadratic-drag feed-forward and attitude PD, acting on a navigation estimate
@@ -38,7 +47,14 @@ from typing import Any
 import numpy as np
 
 from coralplan.scoring.geometry import quat_to_mat
-from coralplan.sim.scene import GRAVITY, VEHICLE, WATER_DENSITY, T200Curve, thrusters
+from coralplan.sim.scene import (
+    ADDED_MASS_TENDONS,
+    GRAVITY,
+    VEHICLE,
+    WATER_DENSITY,
+    T200Curve,
+    thrusters,
+)
 
 
 def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
@@ -112,31 +128,96 @@ class GaussMarkovCurrent:
 
 
 class Tether:
-    """Force of the tether on the vehicle (world frame, at the centre of mass).
+    """The hand-tended tether's wrench on the vehicle (world frame, about the centre of
+    mass), quasi-static (docs/vehicle_model.md, "Tether").
 
-    A straight cable from `anchor_m` (deck) to the vehicle: half of the cable's
-    cross-flow drag (0.5 rho Cd d L |v_n| v_n, v_n the vehicle's velocity relative
-    to the water normal to the cable) acts at the vehicle, plus a constant pull
-    `pull_n` towards the anchor (an ASSUMPTION; see `benchmarks/sim.py --tether-sweep`).
+    The line runs straight from the deck `anchor_m` to the attachment point
+    `attachment_m` (body frame, off the centre of mass, so the wrench has a
+    moment), held by the tender's constant pull `pull_n` (an ASSUMPTION). Colony
+    contact: if the straight line passes through a colony's bounding sphere it
+    rests on that sphere (a frictionless point contact at the sphere's surface
+    nearest the line, the colony closest to the vehicle), and the tension at the
+    vehicle points to that contact instead of the anchor. When the path (through
+    the contact) is longer than the paid-out `length_m` the line is taut: a stop
+    of stiffness `stop_stiffness_n_per_m` adds to the tension (zero while slack).
+    Drag: the paid-out length moves with a speed rising linearly from the anchor
+    (still) to the vehicle, normal to the line, per metre 0.5 rho Cd d |v_n| v_n;
+    the vehicle takes its moment-balance share about the anchor, a quarter of
+    0.5 rho Cd d L |v_n| v_n with v_n the attachment point's velocity relative to
+    the water normal to the line at the vehicle.
     """
 
-    def __init__(self, params: Mapping[str, Any]):
-        self.anchor = np.asarray(params["anchor_m"], float)
+    def __init__(self, params: Mapping[str, Any], colonies=()):
+        self.anchor = [float(v) for v in params["anchor_m"]]
+        self.attach = [float(v) for v in params["attachment_m"]]
         self.pull = float(params["pull_n"])
+        self.length = float(params["length_m"])
+        self.stiffness = float(params["stop_stiffness_n_per_m"])
         self.drag_per_m = 0.5 * WATER_DENSITY * params["drag_coefficient"] * params["diameter_m"]
         self.enabled = bool(params["enabled"])
+        # Colonies' bounding spheres: (cx, cy, cz, r).
+        self.colonies = [(*map(float, c), float(r)) for c, r in colonies]
+        # A line with both ends above every sphere's top misses them all (exact).
+        self.top = max((c[2] + c[3] for c in self.colonies), default=-math.inf)
+        self.last: dict[str, float] = {}
+
+    def _contact(self, p, a):
+        """The colony contact point of the line p -> a nearest p, or None."""
+        dx, dy, dz = a[0] - p[0], a[1] - p[1], a[2] - p[2]
+        dd = dx * dx + dy * dy + dz * dz
+        best = None
+        for cx, cy, cz, r in self.colonies:
+            s = 0.0 if dd < 1e-12 else ((cx - p[0]) * dx + (cy - p[1]) * dy + (cz - p[2]) * dz) / dd
+            s = min(1.0, max(0.0, s))
+            qx, qy, qz = p[0] + s * dx - cx, p[1] + s * dy - cy, p[2] + s * dz - cz
+            dist = math.sqrt(qx * qx + qy * qy + qz * qz)
+            if dist < r and (best is None or s < best[0]):
+                if dist < 1e-9:  # the line through the centre: over the top
+                    qx, qy, qz, dist = 0.0, 0.0, 1.0, 1.0
+                best = (s, (cx + r * qx / dist, cy + r * qy / dist, cz + r * qz / dist))
+        return None if best is None else best[1]
+
+    def wrench(self, pos, rot, vel_rel, omega) -> tuple[list[float], list[float]]:
+        """(force, torque) in the world frame about the centre of mass, for the vehicle
+        at `pos` with rotation `rot` (3x3 nested, body -> world), its water-relative
+        velocity `vel_rel` (world) and body rates `omega`."""
+        b = self.attach
+        # Attachment point offset in the world frame, r = R b.
+        rx = rot[0][0] * b[0] + rot[0][1] * b[1] + rot[0][2] * b[2]
+        ry = rot[1][0] * b[0] + rot[1][1] * b[1] + rot[1][2] * b[2]
+        rz = rot[2][0] * b[0] + rot[2][1] * b[1] + rot[2][2] * b[2]
+        p = (pos[0] + rx, pos[1] + ry, pos[2] + rz)
+        a = self.anchor
+        k = self._contact(p, a) if min(p[2], a[2]) <= self.top else None
+        via = a if k is None else k
+        ux, uy, uz = via[0] - p[0], via[1] - p[1], via[2] - p[2]
+        first = math.sqrt(ux * ux + uy * uy + uz * uz)
+        path = first
+        if k is not None:
+            path += math.sqrt(sum((a[i] - k[i]) ** 2 for i in range(3)))
+        if first < 1e-9:
+            self.last = {"path_m": path, "tension_n": 0.0, "snag": float(k is not None)}
+            return [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        ux, uy, uz = ux / first, uy / first, uz / first
+        tension = self.pull + (self.stiffness * (path - self.length) if path > self.length else 0.0)
+        # Attachment velocity: v + omega_world x r (omega_world = R omega).
+        wx = rot[0][0] * omega[0] + rot[0][1] * omega[1] + rot[0][2] * omega[2]
+        wy = rot[1][0] * omega[0] + rot[1][1] * omega[1] + rot[1][2] * omega[2]
+        wz = rot[2][0] * omega[0] + rot[2][1] * omega[1] + rot[2][2] * omega[2]
+        vx = vel_rel[0] + wy * rz - wz * ry
+        vy = vel_rel[1] + wz * rx - wx * rz
+        vz = vel_rel[2] + wx * ry - wy * rx
+        along = vx * ux + vy * uy + vz * uz
+        nx, ny, nz = vx - along * ux, vy - along * uy, vz - along * uz
+        c = -0.25 * self.drag_per_m * self.length * math.sqrt(nx * nx + ny * ny + nz * nz)
+        fx, fy, fz = tension * ux + c * nx, tension * uy + c * ny, tension * uz + c * nz
+        self.last = {"path_m": path, "tension_n": tension, "snag": float(k is not None)}
+        return [fx, fy, fz], [ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx]
 
     def force(self, pos: np.ndarray, vel_rel: np.ndarray) -> np.ndarray:
-        if not self.enabled:
-            return np.zeros(3)
-        span = self.anchor - pos
-        length = math.sqrt(float(span @ span))
-        if length < 1e-6:
-            return np.zeros(3)
-        axis = span / length
-        v_n = vel_rel - axis * float(axis @ vel_rel)
-        drag = (-0.5 * self.drag_per_m * length * math.sqrt(float(v_n @ v_n))) * v_n
-        return self.pull * axis + drag
+        """The force alone, for the vehicle level at `pos` and not rotating."""
+        f, _ = self.wrench(pos, np.eye(3).tolist(), vel_rel, (0.0, 0.0, 0.0))
+        return np.array(f)
 
 
 # --------------------------------------------------------------------- plant
@@ -160,10 +241,24 @@ class Vehicle:
         if int(ball.qposadr[0]) != self.qpos + 3 or int(ball.dofadr[0]) != self.qvel + 3:
             raise ValueError("vehicle joints must be slide x, y, z then the ball, in order")
         c = self.cfg
-        added = np.asarray(c["added_mass"], float)
-        # World-frame slides: surge and sway share their mean (see the module note).
-        horiz = 0.5 * (added[0] + added[1])
-        self.model.dof_armature[self.qvel : self.qvel + 6] = [horiz, horiz, *added[2:]]
+        added = [float(v) for v in c["added_mass"]]
+        # Translational added mass on the body-axis tendons, none on the world slides;
+        # the ball's DOFs are body axes and take the added inertia directly.
+        tendons = [self.model.tendon(name).id for name in ADDED_MASS_TENDONS]
+        adr = [int(self.model.tendon_adr[t]) for t in tendons]
+        if adr != [adr[0] + 3 * i for i in range(3)] or any(
+            int(self.model.tendon_num[t]) != 3 for t in tendons
+        ):
+            raise ValueError("added-mass tendons must be three contiguous 3-joint fixed tendons")
+        self.model.tendon_armature[tendons] = added[:3]
+        if self.model.body_simple[self.body] and len(set(added[:3])) > 1:
+            raise ValueError(
+                "the vehicle body is compiled as MuJoCo-simple (diagonal mass matrix): "
+                "build the scene with the added masses (scene.build_mjcf) before setting them"
+            )
+        self.model.dof_armature[self.qvel : self.qvel + 6] = [0.0, 0.0, 0.0, *added[3:]]
+        self.wrap_adr = adr[0]
+        self.added = added
         # MuJoCo caches the armature-dependent constants (dof_M0): recompute them, or
         # the change has no effect (measured, MuJoCo 4.0.1).
         import mujoco
@@ -194,12 +289,28 @@ class Vehicle:
         omega = np.array(data.qvel[self.qvel + 3 : self.qvel + 6])
         return pos, rot, vel, omega
 
+    # Tendon i's coefficients on the world slides are body axis i in world components
+    # (column i of R), so the mass matrix holds R diag(X, Y, Z) R^T.
+    AXES = np.array([0, 3, 6, 1, 4, 7, 2, 5, 8])
+
+    def align_added_mass(self, data) -> None:
+        """Turn the added-mass tendons to the body axes (`apply_forces` does it every
+        step; call this when stepping without it)."""
+        self.model.wrap_prm[self.wrap_adr : self.wrap_adr + 9] = data.xmat[self.body][self.AXES]
+
     def apply_forces(self, data) -> None:
-        """Damping, buoyancy and tether as a wrench at the centre of mass (world frame).
+        """Damping, added-mass Coriolis, buoyancy and tether as a wrench at the centre of
+        mass (world frame); the added-mass tendons follow the body axes.
 
         Called every physics step, so written on Python floats: numpy's per-call
         overhead on 3-vectors would triple the step's cost."""
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = data.xmat[self.body].tolist()
+        # data.xmat is the rotation at the start of the previous step. Used for the
+        # tendons too: in free coasting it kept the energy within 0.3 % over 5 s at
+        # 5 ms steps, better than the current or a half-step rotation (measured; the
+        # explicit forces' error is first order in the step).
+        xmat = data.xmat[self.body]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = xmat.tolist()
+        self.model.wrap_prm[self.wrap_adr : self.wrap_adr + 9] = xmat[self.AXES]
         vx, vy, vz, p, q, r = data.qvel[self.qvel : self.qvel + 6].tolist()
         cx, cy, cz = self.current_list
         wx, wy, wz = vx - cx, vy - cy, vz - cz
@@ -213,6 +324,17 @@ class Vehicle:
         k = -self.damping_scale
         dls, dqs = self.d_lin_l, self.d_quad_l
         t = [k * (dls[i] + dqs[i] * abs(nu[i])) * nu[i] for i in range(6)]
+        # Added mass: -C_A(nu_r) nu_r (Fossen, diagonal M_A) and M_A (omega x v_r).
+        ax, ay, az, ap, aq, ar = self.added
+        u, v, w = nu[0], nu[1], nu[2]
+        au, av, aw = ax * u, ay * v, az * w
+        bp, bq, br = ap * p, aq * q, ar * r
+        t[0] += ax * (q * w - r * v) - (q * aw - r * av)
+        t[1] += ay * (r * u - p * w) - (r * au - p * aw)
+        t[2] += az * (p * v - q * u) - (p * av - q * au)
+        t[3] -= (v * aw - w * av) + (q * br - r * bq)
+        t[4] -= (w * au - u * aw) + (r * bp - p * br)
+        t[5] -= (u * av - v * au) + (p * bq - q * bp)
         b, c = self.buoyancy, self.cob_z
         fx = r00 * t[0] + r01 * t[1] + r02 * t[2]
         fy = r10 * t[0] + r11 * t[1] + r12 * t[2]
@@ -223,10 +345,12 @@ class Vehicle:
         mz = r20 * t[3] + r21 * t[4] + r22 * t[5]
         out = data.xfrc_applied[self.body]
         if self.tether is not None and self.tether.enabled:
-            tx, ty, tz = self.tether.force(
-                data.qpos[self.qpos : self.qpos + 3], np.array([wx, wy, wz])
-            ).tolist()
+            rows = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
+            (tx, ty, tz), (ux, uy, uz) = self.tether.wrench(
+                data.qpos[self.qpos : self.qpos + 3].tolist(), rows, (wx, wy, wz), (p, q, r)
+            )
             fx, fy, fz = fx + tx, fy + ty, fz + tz
+            mx, my, mz = mx + ux, my + uy, mz + uz
         out[:] = (fx, fy, fz, mx, my, mz)
 
     @property

@@ -1,12 +1,13 @@
-"""Navigation noise statistics (sd, latency, dropout rate), the current and tether laws,
-and the mission runner's timeouts."""
+"""Navigation noise statistics (sd, latency, dropout rate), the pose-dependent mocap
+occlusion, the current and tether laws, and the mission runner's timeouts."""
 
 import numpy as np
 import pytest
 
 from coralplan.sim.episode import PoolSim, run_episode
 from coralplan.sim.manifest import build_manifest
-from coralplan.sim.navigation import MocapNavigation, dropouts
+from coralplan.sim.navigation import MarkerOcclusion, MocapNavigation, dropouts, rotvec_to_mat
+from coralplan.sim.scene import colony_spheres
 from coralplan.sim.vehicle import GaussMarkovCurrent, Tether
 
 from .simcfg import config
@@ -74,6 +75,79 @@ def test_dropout_rate_and_hold_last():
     assert occ.mean() == pytest.approx(0.2, abs=0.04)
 
 
+def _roll(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def test_marker_tree_is_tracked_level_and_lost_when_it_faces_away():
+    sim = config()["sim"]
+    occ = MarkerOcclusion(sim["navigation"], colony_spheres(sim))
+    for xy in ((0.0, 0.0), (-2.6, -1.0), (3.0, 0.2)):  # level, at working height
+        assert occ.tracked(np.array([*xy, 0.5]), np.eye(3))
+    pos = np.array([0.0, 0.0, 0.5])
+    assert occ.seen(pos, np.eye(3)).all()
+    # Rolled 75 deg (the tree leans to -y), the cameras on the +y wall fall out of
+    # its cone; those on the -y wall still see it.
+    seen = occ.seen(pos, _roll(np.radians(75)))
+    cams = np.asarray(sim["navigation"]["cameras_m"])
+    assert not seen[:, cams[:, 1] > 0].any() and seen[:, cams[:, 1] < 0].all()
+    # Upside down, the two cameras steeply above (the wall middles, 29 deg up) are lost;
+    # with a hemisphere cone every camera is, and the body is not tracked.
+    near = np.abs(cams[:, 0]) < 1e-9
+    seen = occ.seen(pos, _roll(np.pi))
+    assert not seen[:, near].any() and seen[:, ~near].all()
+    hemisphere = MarkerOcclusion({**sim["navigation"], "marker_cone_deg": 90.0})
+    assert not hemisphere.seen(pos, _roll(np.pi)).any()
+    assert not hemisphere.tracked(pos, _roll(np.pi))
+
+
+def test_a_colony_between_the_cameras_and_the_tree_hides_it():
+    params = {"cameras_m": [[3.0, 0.0, 0.5], [3.0, 0.5, 0.5], [-3.0, 0.0, 0.5]],
+              "marker_tree_m": [[0.05, 0, 0.1], [-0.05, 0.05, 0.1], [0, -0.05, 0.12]],
+              "marker_cone_deg": 110.0, "min_cameras_per_marker": 2, "min_markers": 3}  # fmt: skip
+    pos = np.array([0.0, 0.0, 0.4])
+    assert MarkerOcclusion(params).tracked(pos, np.eye(3))
+    # A colony's bounding sphere on the +x sight lines: one camera left per marker.
+    blocked = MarkerOcclusion(params, [(np.array([1.5, 0.2, 0.5]), 0.4)])
+    assert blocked.seen(pos, np.eye(3)).sum(axis=1).tolist() == [1, 1, 1]
+    assert not blocked.tracked(pos, np.eye(3))
+    # Beside the sight lines it hides nothing.
+    assert MarkerOcclusion(params, [(np.array([1.5, 2.0, 0.5]), 0.4)]).tracked(pos, np.eye(3))
+
+
+def test_the_tracking_shortcut_agrees_with_the_full_line_of_sight_test():
+    sim = config()["sim"]
+    occ = MarkerOcclusion(sim["navigation"], colony_spheres(sim))
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        pos = rng.uniform([-5, -3, 0], [5, 3, 2])
+        axis = rng.standard_normal(3)
+        rot = rotvec_to_mat((axis / np.linalg.norm(axis) * rng.uniform(0, 1.2))[None])[0]
+        full = np.count_nonzero(np.count_nonzero(occ.seen(pos, rot), axis=1) >= 2) >= 3
+        assert occ.tracked(pos, rot) == full
+
+
+def test_untracked_poses_are_lost_from_the_stream():
+    """A stream with no random dropouts loses exactly the samples whose pose hides the
+    tree (here: while the vehicle is rolled past the cone), and holds the last one."""
+    sim = config()["sim"]
+    p = {**sim["navigation"], "dropout_per_s": 0.0, "latency_s": 0.0, "pos_sd_m": 0.0,
+         "rot_sd_deg": 0.0, "marker_cone_deg": 90.0}  # fmt: skip
+    nav = MocapNavigation(p, np.random.default_rng(0), colony_spheres(sim))
+    occ = MarkerOcclusion(p, colony_spheres(sim))
+    for k in range(300):  # 3 s, rolling over at 1 rad/s while moving along x
+        t = k / p["rate_hz"]
+        nav.sample(t, np.array([0.1 * t, 0.0, 0.5]), _roll(1.0 * t))
+    lost = np.array([not s[3] for s in nav.samples])
+    expected = np.array([not occ.tracked(s[1], s[2]) for s in nav.samples])
+    assert lost.any() and not lost[:100].any()  # level at first, lost once rolled over
+    assert (lost == expected).all() and nav.hidden == lost.sum()
+    est = nav.estimate(3.0, np.zeros(3))
+    last = max(i for i in range(len(lost)) if not lost[i])
+    np.testing.assert_allclose(est.pos, nav.samples[last][1])
+
+
 def test_gauss_markov_current_is_seeded_bounded_and_horizontal():
     p = {"mean_mps": [0.01, 0.0, 0.0], "mu_per_s": 0.05, "noise_amp_mps": 0.002, "limit_mps": 0.03}
     a = GaussMarkovCurrent(p, np.random.default_rng(5))
@@ -85,17 +159,68 @@ def test_gauss_markov_current_is_seeded_bounded_and_horizontal():
     assert (va[:, 2] == 0).all() and va[:, :2].std() > 0
 
 
+TETHER = {"enabled": True, "anchor_m": [0.0, 0.0, 2.0], "pull_n": 1.0, "diameter_m": 0.0076,
+          "drag_coefficient": 2.0, "length_m": 5.0, "attachment_m": [0.0, 0.0, 0.0],
+          "stop_stiffness_n_per_m": 2000.0}  # fmt: skip
+LEVEL = np.eye(3).tolist()
+
+
 def test_tether_pull_and_cross_flow_drag():
-    p = {"enabled": True, "anchor_m": [0.0, 0.0, 2.0], "pull_n": 1.0, "diameter_m": 0.0076,
-         "drag_coefficient": 2.0}  # fmt: skip
-    teth = Tether(p)
+    teth = Tether(TETHER)
     f = teth.force(np.array([3.0, 0.0, 2.0]), np.zeros(3))
-    np.testing.assert_allclose(f, [-1.0, 0.0, 0.0])  # pull towards the anchor
-    # Moving along the cable: no cross-flow drag; across it: half the cable's drag.
+    np.testing.assert_allclose(f, [-1.0, 0.0, 0.0])  # the tender's pull, along the line
+    # Moving along the line: no cross-flow drag; across it: a quarter of the paid-out
+    # length's drag (velocity rising linearly from the anchor, moment balance).
     assert np.allclose(teth.force(np.array([3.0, 0, 2]), np.array([0.2, 0, 0])), [-1, 0, 0])
     f = teth.force(np.array([3.0, 0, 2]), np.array([0, 0.2, 0]))
-    expected = 0.5 * (0.5 * 1000 * 2.0 * 0.0076 * 3.0) * 0.2**2
+    expected = 0.25 * (0.5 * 1000 * 2.0 * 0.0076 * 5.0) * 0.2**2
     assert f[1] == pytest.approx(-expected)
+
+
+def test_tether_drag_grows_with_the_paid_out_length():
+    drags = []
+    for length in (2.0, 4.0, 8.0):
+        teth = Tether({**TETHER, "length_m": length, "pull_n": 0.0})
+        drags.append(-teth.force(np.array([1.5, 0, 2]), np.array([0, 0.3, 0]))[1])
+    assert drags[0] > 0 and drags[0] < drags[1] < drags[2]
+    assert drags[2] == pytest.approx(4 * drags[0])
+
+
+def test_slack_tether_without_pull_exerts_nothing_and_a_taut_one_pulls_back():
+    teth = Tether({**TETHER, "pull_n": 0.0, "length_m": 3.0})
+    for x in (1.0, 2.9, 3.0):  # slack, nearly taut, at the stop: zero slack, zero pull
+        np.testing.assert_allclose(teth.force(np.array([x, 0, 2]), np.zeros(3)), 0.0)
+    pulls = [-teth.force(np.array([x, 0, 2]), np.zeros(3))[0] for x in (3.01, 3.02)]
+    assert pulls == pytest.approx([20.0, 40.0])  # the stop's stiffness, towards the anchor
+    assert teth.last["tension_n"] == pytest.approx(40.0)
+
+
+def test_tether_attachment_off_the_centre_of_mass_gives_a_moment():
+    # Attached 0.2 m aft; the anchor 3 m to port (+y) of a vehicle heading +x.
+    teth = Tether({**TETHER, "attachment_m": [-0.2, 0.0, 0.0], "anchor_m": [-0.2, 3.0, 0.0]})
+    force, torque = teth.wrench([0.0, 0.0, 0.0], LEVEL, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    np.testing.assert_allclose(force, [0.0, 1.0, 0.0], atol=1e-12)
+    # A pull to port at the stern turns the bow to starboard: negative yaw moment.
+    np.testing.assert_allclose(torque, [0.0, 0.0, -0.2], atol=1e-12)
+
+
+def test_tether_over_a_colony_rests_on_it_and_pulls_towards_the_contact():
+    colony = (np.array([1.5, 0.0, 1.9]), 0.3)  # its bounding sphere straddles the line
+    free = Tether(TETHER)
+    snagged = Tether(TETHER, [colony])
+    pos = np.array([3.0, 0.0, 2.0])
+    f_free, f_snag = free.force(pos, np.zeros(3)), snagged.force(pos, np.zeros(3))
+    np.testing.assert_allclose(f_free, [-1.0, 0.0, 0.0])
+    # The contact is on top of the sphere (the line passes above its centre): the
+    # pull at the vehicle points to it, up and towards the anchor.
+    contact = np.array([1.5, 0.0, 2.2])
+    expected = (contact - pos) / np.linalg.norm(contact - pos)
+    np.testing.assert_allclose(f_snag, expected, atol=1e-12)
+    assert snagged.last["snag"] == 1.0
+    assert snagged.last["path_m"] == pytest.approx(2 * np.linalg.norm(contact - pos))
+    # A colony off the line changes nothing.
+    clear = Tether(TETHER, [(np.array([1.5, 1.0, 1.9]), 0.3)])
+    np.testing.assert_allclose(clear.force(pos, np.zeros(3)), f_free)
 
 
 def _plan(primitive):

@@ -27,6 +27,7 @@ def _push(pool, wrench_body, seconds, forces=True):
         if forces:
             veh.apply_forces(d)
         else:
+            veh.align_added_mass(d)
             d.xfrc_applied[veh.body] = 0
         rot = d.xmat[veh.body].reshape(3, 3)
         d.xfrc_applied[veh.body, :3] += rot @ wrench_body[:3]
@@ -39,9 +40,7 @@ def _push(pool, wrench_body, seconds, forces=True):
 @pytest.mark.parametrize("axis", [0, 1, 2])
 def test_added_mass_acceleration_from_rest(axis):
     cfg, pool = _pool()
-    added = np.asarray(cfg["vehicle"]["added_mass"])
-    # Surge and sway sit on world slides and share their mean.
-    m_a = 0.5 * (added[0] + added[1]) if axis < 2 else added[2]
+    m_a = cfg["vehicle"]["added_mass"][axis]  # surge, sway and heave apart
     force = np.zeros(6)
     force[axis] = 10.0
     _push(pool, force, 0.2, forces=False)
@@ -134,3 +133,75 @@ def test_saturation_is_counted():
     assert ctrl.saturated_ticks == 1
     assert ctrl.saturated_per_thruster.tolist() == [1, 0, 0, 0, 0, 0, 0, 1]
     assert u[0] == 1.0 and u[-1] == -1.0
+
+
+def _coasting_pool(vel_body, omega, yaw=0.3):
+    """The plant with no damping, neutral trim and the centre of buoyancy at the centre
+    of mass, moving at a body velocity: nothing but inertia acts."""
+    base = config(ci=True)["sim"]["vehicle"]
+    volume = base["mass_kg"] / 1000.0
+    cfg, pool = _pool(
+        vehicle={"damping_linear": [0.0] * 6, "damping_quadratic": [0.0] * 6,
+                 "displaced_volume_m3": volume, "cob_above_com_m": 0.0},
+        tether={"enabled": False},
+    )  # fmt: skip
+    d = pool.data
+    pool.vehicle.set_pose(d, np.array([0.0, 0.0, 1.0]), yaw)
+    pool.mj.mj_forward(pool.model, d)
+    rot = pool.vehicle.rotation(d)
+    d.qvel[pool.vehicle.qvel : pool.vehicle.qvel + 3] = rot @ np.asarray(vel_body, float)
+    d.qvel[pool.vehicle.qvel + 3 : pool.vehicle.qvel + 6] = omega
+    return cfg, pool
+
+
+def _kinetic_energy(cfg, pool):
+    """Rigid plus added-mass kinetic energy, 1/2 nu^T (M_RB + M_A) nu, body frame."""
+    veh = cfg["vehicle"]
+    _, rot, vel, omega = pool.vehicle.state(pool.data)
+    nu = np.concatenate([rot.T @ vel, omega])
+    m = np.concatenate([[veh["mass_kg"]] * 3, veh["inertia_kgm2"]]) + np.asarray(veh["added_mass"])
+    return 0.5 * float(nu @ (m * nu))
+
+
+def test_added_mass_coriolis_conserves_energy_in_free_coasting():
+    """Fossen's C_A(nu) does no work: with surge and sway added masses apart, a body
+    coasting with every velocity component keeps its total kinetic energy while its
+    motion couples (the Munk moment turns it)."""
+    drift = {}
+    for name in ("C_A", "without"):
+        cfg, pool = _coasting_pool([0.3, -0.2, 0.1], [0.2, -0.3, 0.5])
+        veh, m, d = pool.vehicle, pool.model, pool.data
+        if name == "without":  # the same inertia, the Coriolis terms dropped
+            veh.added = [0.0] * 6
+        e0 = _kinetic_energy(cfg, pool)
+        energies, omegas = [], []
+        for _ in range(int(round(5.0 / m.opt.timestep))):
+            veh.apply_forces(d)
+            pool.mj.mj_step(m, d)
+            energies.append(_kinetic_energy(cfg, pool))
+            omegas.append(veh.body_rates(d).copy())
+        pool.close()
+        drift[name] = np.abs(np.array(energies) - e0).max() / e0
+        # The motion is not trivially constant: the body rates change by far more.
+        assert np.ptp(np.array(omegas), axis=0).max() > 0.1
+    # Conserved up to the explicit 5 ms step's first-order error (0.3 % measured);
+    # without the terms the rotating added mass pumps energy in (45 % measured).
+    assert drift["C_A"] <= 0.01
+    assert drift["without"] > 0.1
+
+
+def test_surge_and_sway_added_masses_act_along_the_body_axes():
+    """A body-frame push at any heading meets its own axis's added mass (the tendons
+    follow the body axes)."""
+    for yaw in (0.0, 0.7, 2.0):
+        for axis in (0, 1):
+            cfg, pool = _pool()
+            pool.vehicle.set_pose(pool.data, np.array([0.0, 0.0, 1.0]), yaw)
+            pool.mj.mj_forward(pool.model, pool.data)
+            force = np.zeros(6)
+            force[axis] = 10.0
+            _push(pool, force, 0.2, forces=False)
+            _, rot, vel, _ = pool.vehicle.state(pool.data)
+            pool.close()
+            expected = 10.0 / (cfg["vehicle"]["mass_kg"] + cfg["vehicle"]["added_mass"][axis]) * 0.2
+            assert (rot.T @ vel)[axis] == pytest.approx(expected, rel=3e-3)

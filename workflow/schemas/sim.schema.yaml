@@ -41,12 +41,12 @@ properties:
     properties:
       mass_kg: {type: number, exclusiveMinimum: 0, default: 13.5, description: "rigid-body mass (kg; von Benzon et al. 2022, Heavy)"}
       inertia_kgm2: {$ref: "#/definitions/vec3", default: [0.26, 0.23, 0.37], description: "rigid-body inertia Ix, Iy, Iz about the centre of mass (kg m^2; von Benzon et al. 2022)"}
-      added_mass: {type: array, items: {type: number, minimum: 0}, minItems: 6, maxItems: 6, default: [6.36, 7.12, 18.68, 0.189, 0.135, 0.222], description: "added mass surge, sway, heave (kg) and roll, pitch, yaw (kg m^2), as joint armature (surge and sway share their mean; von Benzon et al. 2022)"}
+      added_mass: {type: array, items: {type: number, minimum: 0}, minItems: 6, maxItems: 6, default: [6.36, 7.12, 18.68, 0.189, 0.135, 0.222], description: "added mass surge, sway, heave (kg) and roll, pitch, yaw (kg m^2), each along its body axis (tendon and ball-joint armature) with Fossen's added-mass Coriolis terms (von Benzon et al. 2022)"}
       damping_linear: {type: array, items: {type: number, minimum: 0}, minItems: 6, maxItems: 6, default: [13.7, 0.0, 33.0, 0.0, 0.8, 0.0], description: "linear damping per body axis (N s/m; N m s for rotations; von Benzon et al. 2022)"}
       damping_quadratic: {type: array, items: {type: number, minimum: 0}, minItems: 6, maxItems: 6, default: [141.0, 217.0, 190.0, 1.19, 0.47, 1.5], description: "quadratic damping per body axis (N s^2/m^2; N m s^2 for rotations; von Benzon et al. 2022)"}
       displaced_volume_m3: {type: number, exclusiveMinimum: 0, default: 0.0134, description: "displaced volume (m^3): buoyancy rho g V (von Benzon et al. 2022; slightly less than the weight)"}
       cob_above_com_m: {type: number, minimum: 0, default: 0.01, description: "centre of buoyancy above the centre of mass (m; von Benzon et al. 2022): restoring roll/pitch"}
-      size_m: {$ref: "#/definitions/vec3", default: [0.46, 0.34, 0.25], description: "hull box length, width, height (m): collision and rendering shape, thruster placement"}
+      size_m: {$ref: "#/definitions/vec3", default: [0.457, 0.575, 0.254], description: "hull box length, width, height (m): the BlueROV2 Heavy frame (Blue Robotics: 457 x 575 x 254 mm); collision and rendering shape, thruster placement and the mapper's vehicle radius (half-diagonal, 0.39 m)"}
       supply_voltage_v: {type: number, exclusiveMinimum: 0, default: 12.0, description: "thruster supply voltage (V): selects the T200 thrust table (only the Blue Robotics 12 V table is implemented)"}
       thruster_tau_s: {type: number, exclusiveMinimum: 0, default: 0.076, description: "first-order thruster lag (s): the dominant pole (13.2 rad/s) of von Benzon et al.'s third-order T200 model"}
       lamp_cutoff_deg: {type: number, exclusiveMinimum: 0, maximum: 90, default: 40.0, description: half-angle of the two forward lamps}
@@ -64,25 +64,43 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: "the vehicle's tether: cross-flow drag of a straight cable from the deck anchor plus a constant pull towards it"
+    description: "the vehicle's hand-tended tether (coralplan.sim.vehicle.Tether): a straight line from the deck anchor to an attachment point off the centre of mass, the tender's pull, a stop at the paid-out length, drag growing with that length, snags on colonies"
     properties:
-      enabled: {type: boolean, default: true, description: apply the tether force}
+      enabled: {type: boolean, default: true, description: apply the tether wrench}
       anchor_m: {$ref: "#/definitions/vec3", default: [0.0, -3.0, 2.0], description: "deck anchor of the tether (m, world): the top of the deck wall (y = -3 m) at the surface, where the layout puts operators"}
+      length_m: {type: number, exclusiveMinimum: 0, default: 6.5, description: "paid-out length (m; ASSUMPTION: reaches every point of the motion-capture volume, at most 6.34 m from the anchor, with slack to spare); no longer than the pool's diagonal"}
+      attachment_m: {$ref: "#/definitions/vec3", default: [-0.2, 0.0, 0.05], description: "where the tether leaves the vehicle, body frame (m; ASSUMPTION: the penetrator on the aft end cap of the electronics tube, above the centre of mass)"}
+      stop_stiffness_n_per_m: {type: number, minimum: 0, default: 2000.0, description: "stiffness of the stop once the path is longer than the paid-out length (N/m; ASSUMPTION: the stiffest spring the 5 ms explicit step integrates accurately on the vehicle, softer than the cable itself)"}
       diameter_m: {type: number, exclusiveMinimum: 0, default: 0.0076, description: "cable diameter (m; Blue Robotics Fathom ROV tether, 7.6 mm)"}
       drag_coefficient: {type: number, minimum: 0, default: 2.0, description: "cross-flow drag coefficient of the cable (Blue Robotics forum figure)"}
-      pull_n: {type: number, minimum: 0, default: 1.0, description: "constant pull towards the anchor (N): an ASSUMPTION (no published figure); benchmarks/sim.py --tether-sweep shows its effect"}
+      pull_n: {type: number, minimum: 0, default: 1.0, description: "the tender's constant pull along the line (N): an ASSUMPTION (no published figure); benchmarks/sim.py --tether-sweep shows its effect"}
   navigation:
     type: object
     additionalProperties: false
     default: {}
-    description: "what the controller acts on: pool motion capture (rate, latency, noise, dropouts, hold-last) and the gyro; coralplan.sim.navigation, shared with the twin"
+    description: "what the controller acts on: pool motion capture (rate, latency, noise, pose-dependent occlusion of the marker tree, random dropouts, hold-last) and the gyro; coralplan.sim.navigation, shared with the twin"
     properties:
       rate_hz: {type: number, exclusiveMinimum: 0, default: 100.0, description: motion-capture sample rate (Hz)}
       latency_s: {type: number, minimum: 0, default: 0.03, description: "delay from a capture to the controller (s; ASSUMPTION: capture, network and middleware)"}
       pos_sd_m: {type: number, minimum: 0, default: 0.0005, description: "position noise s.d. (m; tank mocap errors are under 3 mm, arXiv 2305.04226)"}
       rot_sd_deg: {type: number, minimum: 0, default: 0.15, description: "rotation noise s.d. (deg; under 0.3 deg, arXiv 2305.04226)"}
-      dropout_per_s: {type: number, minimum: 0, default: 0.1, description: "rate of occlusion bursts (1/s; ASSUMPTION)"}
-      dropout_s: {type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2, default: [0.02, 0.3], description: "range of the length of one occlusion burst (s; ASSUMPTION); the estimate holds the last sample"}
+      cameras_m:
+        type: array
+        items: {$ref: "#/definitions/vec3"}
+        minItems: 2
+        default: [[-4.9, -2.9, 1.8], [0.0, -2.9, 1.8], [4.9, -2.9, 1.8], [4.9, 0.0, 1.8], [4.9, 2.9, 1.8], [0.0, 2.9, 1.8], [-4.9, 2.9, 1.8], [-4.9, 0.0, 1.8]]
+        description: "motion-capture camera positions (m, world; ASSUMPTION: eight underwater cameras on the walls 0.2 m below the surface, at the corners and the middle of each wall, the usual ring of a tank installation)"
+      marker_tree_m:
+        type: array
+        items: {$ref: "#/definitions/vec3"}
+        minItems: 3
+        default: [[0.10, 0.0, 0.25], [-0.05, 0.10, 0.28], [-0.12, -0.06, 0.25], [0.0, -0.08, 0.32]]
+        description: "the vehicle's markers (m, body frame; ASSUMPTION: an asymmetric four-marker tree on a mast 0.12-0.2 m above the frame's top)"
+      marker_cone_deg: {type: number, exclusiveMinimum: 0, maximum: 180, default: 110.0, description: "a camera sees a marker only within this angle of the tree's up axis (deg; ASSUMPTION from the geometry: the lowest marker 0.12 m above the frame's top, whose half-width is 0.29 m, so the frame hides what lies more than atan(0.12 / 0.29) = 22 deg below the horizontal)"}
+      min_cameras_per_marker: {type: integer, minimum: 2, default: 2, description: "cameras that must see a marker to triangulate it (two views, the minimum)"}
+      min_markers: {type: integer, minimum: 3, default: 3, description: "triangulated markers the rigid body needs (three non-collinear markers fix a pose); at most the tree's markers"}
+      dropout_per_s: {type: number, minimum: 0, default: 0.1, description: "rate of random occlusion bursts beside the pose-dependent occlusion (1/s; ASSUMPTION: bubbles, reflections and marker swaps that the geometry does not model)"}
+      dropout_s: {type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2, default: [0.02, 0.3], description: "range of the length of one random occlusion burst (s; ASSUMPTION); the estimate holds the last sample"}
       velocity_filter: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "EMA weight of a new mocap velocity difference (at 100 Hz about 45 ms)"}
       gyro_sd_rad_s: {type: number, minimum: 0, default: 0.00123, description: "angular-velocity noise s.d. of the body-rate sensor (rad/s; HoloOcean IMU default)"}
   mission:
