@@ -14,8 +14,9 @@ from `hardware.twin`:
   horizontal mean current of random direction (the Gauss-Markov fluctuation and
   the tether as in the simulator);
 - sensors: the simulator's navigation model (`coralplan.sim.navigation`, the
-  controller's only feedback, dropouts included) with the twin's mocap rate,
-  noise and occlusion figures; the exported mocap take is that stream (occluded
+  controller's only feedback, the pose-dependent occlusion of the marker tree
+  and the random dropouts included) with the twin's mocap rate, noise and
+  random-dropout figures; the exported mocap take is that stream (occluded
   samples are blank cells); a camera-mocap clock offset (recovered
   by the merge from strobe sync events), camera timestamp jitter and corrupt
   frames, radial lens distortion applied to the image and the masks (the
