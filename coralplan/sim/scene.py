@@ -257,7 +257,7 @@ def build_mjcf(sim: dict[str, Any]) -> str:
     <!-- Coral targets (coralplan.sim.corals.POOL_TARGETS), layout {_xml_comment(sim["layout"]["id"])}:
          {_xml_comment(sim["layout"].get("rationale") or "")} -->
     {chr(10).join(coral_bodies)}
-    <!-- BlueROV2 Heavy: {_f(veh["mass_kg"])} kg; added mass as joint armature. -->
+    <!-- BlueROV2 Heavy: {_f(veh["mass_kg"])} kg; added inertia as ball armature, added mass on the body-axis tendons. -->
     <body name="{VEHICLE}" pos="{_f(start)}">
       <joint name="{VEHICLE}_x" type="slide" axis="1 0 0" pos="0 0 0"/>
       <joint name="{VEHICLE}_y" type="slide" axis="0 1 0" pos="0 0 0"/>
