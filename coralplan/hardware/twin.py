@@ -14,8 +14,9 @@ from `hardware.twin`:
   horizontal mean current of random direction (the Gauss-Markov fluctuation and
   the tether as in the simulator);
 - sensors: the simulator's navigation model (`coralplan.sim.navigation`, the
-  controller's only feedback, dropouts included) with the twin's mocap rate,
-  noise and occlusion figures; the exported mocap take is that stream (occluded
+  controller's only feedback, the pose-dependent occlusion of the marker tree
+  and the random dropouts included) with the twin's mocap rate, noise and
+  random-dropout figures; the exported mocap take is that stream (occluded
   samples are blank cells); a camera-mocap clock offset (recovered
   by the merge from strobe sync events), camera timestamp jitter and corrupt
   frames, radial lens distortion applied to the image and the masks (the
@@ -352,7 +353,7 @@ class TwinSensors:
     def navigation(self, sim: Mapping[str, Any]) -> MocapNavigation:
         """The controller's mocap stream, on a generator of its own."""
         rng = np.random.default_rng([self.noise_seed, 1])
-        return MocapNavigation(twin_navigation(sim, self.twin), rng)
+        return MocapNavigation(twin_navigation(sim, self.twin), rng, scene.colony_spheres(sim))
 
     def _mocap_poses(self, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         twin = self.twin
