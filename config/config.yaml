@@ -163,6 +163,11 @@ assumptions:
       values: [[0.0, -3.0, 2.0], [-3.0, -3.0, 2.0], [-5.0, 0.0, 2.0]]
       range: "ASSUMPTION: where the tether leaves the deck: mid deck side (config), the deck side near T1, the end wall (x = -5 m, the earlier default)"
       rationale: the anchor sets the pull's direction on every approach and hold
+    - name: tether_length
+      key: tether.length_m
+      values: [4.5, 6.5, 9.0]
+      range: "4.5-9 m paid out, ASSUMPTION: from shorter than the work area's 5.3 m reach from the anchor (the line goes taut and its stop binds) through the config's 6.5 m to generous slack (drag grows with length)"
+      rationale: a short line stops the vehicle short of far waypoints, a long one adds drag
     - name: current_mean
       key: current.mean_mps
       values: [[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.03, 0.0, 0.0]]
