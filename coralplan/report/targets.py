@@ -8,7 +8,6 @@ as "not available" in the comparison and its figures are not built.
 
 from __future__ import annotations
 
-import shlex
 from collections.abc import Mapping
 from typing import Any
 
@@ -151,8 +150,9 @@ def compare_inputs(config: Mapping[str, Any]) -> dict[str, list[str]]:
     return out
 
 
-def compare_args(config: Mapping[str, Any]) -> str:
-    """Command-line arguments naming the same files as `compare_inputs`."""
+def compare_args(config: Mapping[str, Any]) -> list[str]:
+    """Command-line arguments naming the same files as `compare_inputs` (the rule
+    quotes each one)."""
     args = []
     if enabled(config, "data"):
         args += ["--records", layout.RECORDS, "--dhash", layout.DHASH]
@@ -164,7 +164,7 @@ def compare_args(config: Mapping[str, Any]) -> str:
             args += ["--scores", f"factorial:{s}={factorial_scores(config, s)}"]
     if enabled(config, "hardware"):
         args += ["--paired", config["report"]["paired_scores"]]
-    return " ".join(shlex.quote(a) for a in args)
+    return args
 
 
 def figure_names(config: Mapping[str, Any]) -> list[str]:

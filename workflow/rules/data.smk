@@ -25,7 +25,7 @@ rule data_records:
         out_dir=lambda wc, output: os.path.dirname(output.records),
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.data --threads {threads} records"
-        " --config-json {params.cfg:q} --out-dir {params.out_dir} > {log} 2>&1"
+        " --config-json {params.cfg:q} --out-dir {params.out_dir:q} > {log:q} 2>&1"
 
 
 rule data_splits:
@@ -50,8 +50,8 @@ rule data_splits:
         cfg=json.dumps(DT.job_config(config, "splits"), sort_keys=True),
         out_dir=lambda wc, output: os.path.dirname(output.md),
     shell:
-        "python -m coralplan.data splits --records {input.records}"
-        " --config-json {params.cfg:q} --out-dir {params.out_dir} > {log} 2>&1"
+        "python -m coralplan.data splits --records {input.records:q}"
+        " --config-json {params.cfg:q} --out-dir {params.out_dir:q} > {log:q} 2>&1"
 
 
 rule data_dhash:
@@ -81,12 +81,12 @@ rule data_dhash:
     params:
         cfg=json.dumps(DT.job_config(config, "dhash"), sort_keys=True),
         pretrain=lambda wc, input: (
-            f"--pretrain-corpus {input.pretrain}" if input.pretrain else ""
+            ["--pretrain-corpus", *input.pretrain] if input.pretrain else []
         ),
         # The images lie under the data folder, beside the records.
         data_root=lambda wc, input: os.path.dirname(input.records),
         splits_dir=lambda wc, input: os.path.dirname(input.splits[0]),
         out_dir=lambda wc, output: os.path.dirname(output.hashes),
     shell:
-        "python -m coralplan.data dhash --data-root {params.data_root} --splits-dir {params.splits_dir}"
-        " {params.pretrain} --config-json {params.cfg:q} --out-dir {params.out_dir} > {log} 2>&1"
+        "python -m coralplan.data dhash --data-root {params.data_root:q} --splits-dir {params.splits_dir:q}"
+        " {params.pretrain:q} --config-json {params.cfg:q} --out-dir {params.out_dir:q} > {log:q} 2>&1"

@@ -43,7 +43,7 @@ rule hardware_manifest:
         cfg=HW_JOB["manifest"],
     shell:
         "python -m coralplan.hardware manifest --config-json {params.cfg:q}"
-        " --out {output} > {log} 2>&1"
+        " --out {output:q} > {log:q} 2>&1"
 
 
 # One job renders every initial frame, one runs the planner batched over them
@@ -73,7 +73,7 @@ rule hardware_frames:
         out_dir=lambda wc, output: os.path.dirname(output.index),
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
-        " frames --config-json {params.cfg:q} --out-dir {params.out_dir} > {log} 2>&1"
+        " frames --config-json {params.cfg:q} --out-dir {params.out_dir:q} > {log:q} 2>&1"
 
 
 rule hardware_plans:
@@ -101,8 +101,8 @@ rule hardware_plans:
         adapters=lambda wc: L.ADAPTERS_DIR,
     shell:
         "python -m coralplan.hardware --threads {threads} plans --config-json {params.cfg:q}"
-        " --frames-dir {params.frames_dir} --base-dir {params.base}"
-        " --adapters-dir {params.adapters} --out {output} > {log} 2>&1"
+        " --frames-dir {params.frames_dir:q} --base-dir {params.base:q}"
+        " --adapters-dir {params.adapters:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule hardware_emulate:
@@ -125,9 +125,9 @@ rule hardware_emulate:
         cfg=HW_JOB["emulate"],
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
-        " emulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id}"
-        " --plans {input.plans}"
-        " --out {output} > {log} 2>&1"
+        " emulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id:q}"
+        " --plans {input.plans:q}"
+        " --out {output:q} > {log:q} 2>&1"
 
 
 rule hardware_merge:
@@ -150,8 +150,8 @@ rule hardware_merge:
     params:
         cfg=HW_JOB["merge"],
     shell:
-        "python -m coralplan.hardware merge --config-json {params.cfg:q} --folder {input.folder}"
-        " --out {output.episode} --report {output.report} > {log} 2>&1"
+        "python -m coralplan.hardware merge --config-json {params.cfg:q} --folder {input.folder:q}"
+        " --out {output.episode:q} --report {output.report:q} > {log:q} 2>&1"
 
 
 rule hardware_simulate:
@@ -176,9 +176,9 @@ rule hardware_simulate:
         cfg=HW_JOB["simulate"],
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
-        " simulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id}"
-        " --plans {input.plans}"
-        " --out {output} > {log} 2>&1"
+        " simulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id:q}"
+        " --plans {input.plans:q}"
+        " --out {output:q} > {log:q} 2>&1"
 
 
 rule hardware_merge_report:
@@ -201,8 +201,8 @@ rule hardware_merge_report:
         stem=lambda wc, output: os.path.splitext(output[0])[0],
     shell:
         "python -m coralplan.hardware merge-report --config-json {params.cfg:q}"
-        " --reports {input.reports} --unlabelled {params.unlabelled}"
-        " --out-stem {params.stem} > {log} 2>&1"
+        " --reports {input.reports:q} --unlabelled {params.unlabelled:q}"
+        " --out-stem {params.stem:q} > {log:q} 2>&1"
 
 
 rule hardware_paired:
@@ -236,9 +236,9 @@ rule hardware_paired:
         agreement=lambda wc, output: os.path.splitext(output.agreement[0])[0],
     shell:
         "python -m coralplan.hardware paired --config-json {params.cfg:q}"
-        " --manifest {input.manifest} --hw {input.hw} --sim {input.sim}"
-        " --out-scores {output.scores} --out-table {params.table}"
-        " --out-agreement {params.agreement} --out-kc {output.kc} > {log} 2>&1"
+        " --manifest {input.manifest:q} --hw {input.hw:q} --sim {input.sim:q}"
+        " --out-scores {output.scores:q} --out-table {params.table:q}"
+        " --out-agreement {params.agreement:q} --out-kc {output.kc:q} > {log:q} 2>&1"
 
 
 localrules:

@@ -51,7 +51,7 @@ rule planner_pretrain_data:
         out_dir=lambda wc: L.PRETRAIN_DIR,
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.planner --threads {threads}"
-        " pretrain-data --pretrain-json {params.cfg:q} --out-dir {params.out_dir} > {log} 2>&1"
+        " pretrain-data --pretrain-json {params.cfg:q} --out-dir {params.out_dir:q} > {log:q} 2>&1"
 
 
 rule planner_pretrain:
@@ -74,9 +74,9 @@ rule planner_pretrain:
         sizes=json.dumps(P_CFG["tiny"], sort_keys=True),
         cfg=json.dumps(PT.pretrain_train_config(config), sort_keys=True),
     shell:
-        "python -m coralplan.planner --threads {threads} pretrain --corpus {input.corpus}"
-        " --sizes-json {params.sizes:q} --pretrain-json {params.cfg:q} --out-dir {output}"
-        " > {log} 2>&1"
+        "python -m coralplan.planner --threads {threads} pretrain --corpus {input.corpus:q}"
+        " --sizes-json {params.sizes:q} --pretrain-json {params.cfg:q} --out-dir {output:q}"
+        " > {log:q} 2>&1"
 
 
 rule planner_majority:
@@ -93,7 +93,7 @@ rule planner_majority:
         mem_mb=500,
         runtime=5,
     shell:
-        "python -m coralplan.planner majority --train {input.train} --out {output} > {log} 2>&1"
+        "python -m coralplan.planner majority --train {input.train:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule planner_train:
@@ -125,11 +125,11 @@ rule planner_train:
         data_root=lambda wc: PT.data_root(config),
         out_dir=P_ADAPTER,
     shell:
-        "python -m coralplan.planner --threads {threads} train --base-dir {input.base}"
-        " --train {input.train} --physical {input.physical} --data-root {params.data_root}"
-        " --setting {wildcards.lora_setting} --seed {wildcards.seed}"
+        "python -m coralplan.planner --threads {threads} train --base-dir {input.base:q}"
+        " --train {input.train:q} --physical {input.physical:q} --data-root {params.data_root:q}"
+        " --setting {wildcards.lora_setting:q} --seed {wildcards.seed:q}"
         " --train-json {params.train:q} --lora-json {params.lora:q}"
-        " --out-dir {params.out_dir} > {log} 2>&1"
+        " --out-dir {params.out_dir:q} > {log:q} 2>&1"
 
 
 rule planner_predict_full:
@@ -160,16 +160,16 @@ rule planner_predict_full:
         out_root=lambda wc: P_DIR,
         infer=P_INFER,
         data_root=lambda wc: PT.data_root(config),
-        splits=" ".join(P_SPLITS),
-        shuffles=" ".join(map(str, P_CFG["shuffle_seeds"])),
+        splits=list(P_SPLITS),
+        shuffles=[str(s) for s in P_CFG["shuffle_seeds"]],
         cf=P_CFG["counterfactual"],
     shell:
-        "python -m coralplan.planner --threads {threads} predict --base-dir {input.base}"
-        " --adapters-dir {params.adapters_dir} --setting full --seed {wildcards.seed}"
-        " --splits-dir {params.splits_dir} --data-root {params.data_root} --splits {params.splits}"
-        " --shuffle-seeds {params.shuffles} --counterfactual-split {params.cf[split]}"
-        " --counterfactual-seed {params.cf[seed]} --infer-json {params.infer:q}"
-        " --out-root {params.out_root} > {log} 2>&1"
+        "python -m coralplan.planner --threads {threads} predict --base-dir {input.base:q}"
+        " --adapters-dir {params.adapters_dir:q} --setting full --seed {wildcards.seed:q}"
+        " --splits-dir {params.splits_dir:q} --data-root {params.data_root:q} --splits {params.splits:q}"
+        " --shuffle-seeds {params.shuffles:q} --counterfactual-split {params.cf[split]:q}"
+        " --counterfactual-seed {params.cf[seed]:q} --infer-json {params.infer:q}"
+        " --out-root {params.out_root:q} > {log:q} 2>&1"
 
 
 rule planner_predict:
@@ -201,16 +201,16 @@ rule planner_predict:
         out_root=lambda wc: P_DIR,
         infer=P_INFER,
         data_root=lambda wc: PT.data_root(config),
-        splits=" ".join(P_SPLITS),
+        splits=list(P_SPLITS),
         cf=P_CFG["counterfactual"],
     shell:
-        "python -m coralplan.planner --threads {threads} predict --base-dir {input.base}"
-        " --adapters-dir {params.adapters_dir} --setting {wildcards.lora_setting}"
-        " --seed {wildcards.seed} --splits-dir {params.splits_dir}"
-        " --data-root {params.data_root} --splits {params.splits}"
-        " --counterfactual-split {params.cf[split]}"
-        " --counterfactual-seed {params.cf[seed]} --infer-json {params.infer:q}"
-        " --out-root {params.out_root} > {log} 2>&1"
+        "python -m coralplan.planner --threads {threads} predict --base-dir {input.base:q}"
+        " --adapters-dir {params.adapters_dir:q} --setting {wildcards.lora_setting:q}"
+        " --seed {wildcards.seed:q} --splits-dir {params.splits_dir:q}"
+        " --data-root {params.data_root:q} --splits {params.splits:q}"
+        " --counterfactual-split {params.cf[split]:q}"
+        " --counterfactual-seed {params.cf[seed]:q} --infer-json {params.infer:q}"
+        " --out-root {params.out_root:q} > {log:q} 2>&1"
 
 
 rule planner_rules_predict:
@@ -233,11 +233,11 @@ rule planner_rules_predict:
         adapters_dir=lambda wc: L.ADAPTERS_DIR,
         splits_dir=lambda wc: L.SPLITS_DIR,
         out_root=lambda wc: P_DIR,
-        splits=" ".join(P_SPLITS),
+        splits=list(P_SPLITS),
     shell:
-        "python -m coralplan.planner predict-rules --kind {wildcards.kind}"
-        " --adapters-dir {params.adapters_dir} --splits-dir {params.splits_dir}"
-        " --splits {params.splits} --out-root {params.out_root} > {log} 2>&1"
+        "python -m coralplan.planner predict-rules --kind {wildcards.kind:q}"
+        " --adapters-dir {params.adapters_dir:q} --splits-dir {params.splits_dir:q}"
+        " --splits {params.splits:q} --out-root {params.out_root:q} > {log:q} 2>&1"
 
 
 rule planner_score:
@@ -256,7 +256,7 @@ rule planner_score:
         cfg=P_JOB["score"],
     shell:
         "python -m coralplan.planner score --config-json {params.cfg:q}"
-        " --splits-dir {params.splits_dir} --out-root {params.out_root} --out {output} > {log} 2>&1"
+        " --splits-dir {params.splits_dir:q} --out-root {params.out_root:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule planner_table:
@@ -282,8 +282,8 @@ rule planner_table:
         stem=lambda wc, output: os.path.splitext(output.tex)[0],
         cfg=P_JOB["table"],
     shell:
-        "python -m coralplan.planner table --scores {input} --config-json {params.cfg:q}"
-        " --stem {params.stem} > {log} 2>&1"
+        "python -m coralplan.planner table --scores {input:q} --config-json {params.cfg:q}"
+        " --stem {params.stem:q} > {log:q} 2>&1"
 
 
 rule planner_counterfactual_table:
@@ -303,8 +303,8 @@ rule planner_counterfactual_table:
         stem=lambda wc, output: os.path.splitext(output[0])[0],
         cfg=P_JOB["counterfactual"],
     shell:
-        "python -m coralplan.planner counterfactual --inputs {input} --config-json {params.cfg:q}"
-        " --stem {params.stem} > {log} 2>&1"
+        "python -m coralplan.planner counterfactual --inputs {input:q} --config-json {params.cfg:q}"
+        " --stem {params.stem:q} > {log:q} 2>&1"
 
 
 rule planner_diagnostics:
@@ -329,11 +329,13 @@ rule planner_diagnostics:
         splits_dir=lambda wc: L.SPLITS_DIR,
         data_root=lambda wc: PT.data_root(config),
         tiny_seed=(
-            f"--tiny-seed {P_CFG['tiny']['seed']}" if P_CFG["base"] == "tiny" else ""
+            ["--tiny-seed", str(P_CFG["tiny"]["seed"])]
+            if P_CFG["base"] == "tiny"
+            else []
         ),
         cfg=P_JOB["diagnostics"],
     shell:
-        "python -m coralplan.planner --threads {threads} diagnostics --scores {input.scores}"
-        " --splits-dir {params.splits_dir} --data-root {params.data_root}"
-        " --base-dir {input.base} {params.tiny_seed} --stem {params.stem}"
-        " --config-json {params.cfg:q} > {log} 2>&1"
+        "python -m coralplan.planner --threads {threads} diagnostics --scores {input.scores:q}"
+        " --splits-dir {params.splits_dir:q} --data-root {params.data_root:q}"
+        " --base-dir {input.base:q} {params.tiny_seed:q} --stem {params.stem:q}"
+        " --config-json {params.cfg:q} > {log:q} 2>&1"

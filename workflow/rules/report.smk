@@ -40,8 +40,8 @@ rule report_compare:
         args=RT.compare_args(config),
     shell:
         "python -m coralplan.report --threads {threads} compare --config-json {params.cfg:q}"
-        " --published {input.published} {params.args}"
-        " --out-md {output.md} --out-csv {output.csv} > {log} 2>&1"
+        " --published {input.published:q} {params.args:q}"
+        " --out-md {output.md:q} --out-csv {output.csv:q} > {log:q} 2>&1"
 
 
 rule report_fig_orbit_sweep:
@@ -64,8 +64,8 @@ rule report_fig_orbit_sweep:
         episodes=lambda wc, input: os.path.dirname(input.episodes[0]),
     shell:
         "python -m coralplan.report --threads {threads} fig-orbit --config-json {params.cfg:q}"
-        " --scores {input.scores} --episodes-dir {params.episodes}"
-        " --out {output.png} {output.pdf} > {log} 2>&1"
+        " --scores {input.scores:q} --episodes-dir {params.episodes:q}"
+        " --out {output.png:q} {output.pdf:q} > {log:q} 2>&1"
 
 
 rule report_fig_trajectories:
@@ -88,8 +88,8 @@ rule report_fig_trajectories:
         episodes=lambda wc, input: os.path.dirname(input.episodes[0]),
     shell:
         "python -m coralplan.report --threads {threads} fig-trajectories --config-json {params.cfg:q}"
-        " --scores {input.scores} --episodes-dir {params.episodes}"
-        " --out {output.png} {output.pdf} > {log} 2>&1"
+        " --scores {input.scores:q} --episodes-dir {params.episodes:q}"
+        " --out {output.png:q} {output.pdf:q} > {log:q} 2>&1"
 
 
 rule report_fig_sensitivity:
@@ -109,14 +109,15 @@ rule report_fig_sensitivity:
     threads: 1
     params:
         cfg=R_JOB["sensitivity"],
-        scores=lambda wc: " ".join(
-            f"--scores {s}={RT.factorial_scores(config, s)}"
+        scores=lambda wc: [
+            arg
             for s in RT.settings(config)
-        ),
+            for arg in ("--scores", f"{s}={RT.factorial_scores(config, s)}")
+        ],
     shell:
         "python -m coralplan.report --threads {threads} fig-sensitivity --config-json {params.cfg:q}"
-        " {params.scores}"
-        " --out {output.png} {output.pdf} > {log} 2>&1"
+        " {params.scores:q}"
+        " --out {output.png:q} {output.pdf:q} > {log:q} 2>&1"
 
 
 rule report_fig_completion_by_condition:
@@ -138,8 +139,8 @@ rule report_fig_completion_by_condition:
         cfg=R_JOB["completion_by_condition"],
     shell:
         "python -m coralplan.report --threads {threads} fig-conditions --config-json {params.cfg:q}"
-        " --scores {input.scores}"
-        " --out {output.png} {output.pdf} > {log} 2>&1"
+        " --scores {input.scores:q}"
+        " --out {output.png:q} {output.pdf:q} > {log:q} 2>&1"
 
 
 rule report_fig_kc_panel:
@@ -161,8 +162,8 @@ rule report_fig_kc_panel:
         cfg=R_JOB["kc_panel"],
     shell:
         "python -m coralplan.report --threads {threads} fig-kc --config-json {params.cfg:q}"
-        " --paired {input.paired}"
-        " --out {output.png} {output.pdf} > {log} 2>&1"
+        " --paired {input.paired:q}"
+        " --out {output.png:q} {output.pdf:q} > {log:q} 2>&1"
 
 
 rule report_fig_confusion:
@@ -184,5 +185,5 @@ rule report_fig_confusion:
         cfg=R_JOB["confusion_seed42"],
     shell:
         "python -m coralplan.report --threads {threads} fig-confusion --config-json {params.cfg:q}"
-        " --predictions {input.predictions} --references {input.references}"
-        " --out {output.png} {output.pdf} > {log} 2>&1"
+        " --predictions {input.predictions:q} --references {input.references:q}"
+        " --out {output.png:q} {output.pdf:q} > {log:q} 2>&1"

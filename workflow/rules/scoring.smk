@@ -44,8 +44,8 @@ rule scoring_sim:
     params:
         cfg=lambda w: scoring_job_json(config, w.score_setting),
     shell:
-        "python -m coralplan.scoring score --threads {threads} --config-json {params.cfg:q} --setting {wildcards.score_setting}"
-        " --out {output.scores} --logs {input.logs} > {log} 2>&1"
+        "python -m coralplan.scoring score --threads {threads} --config-json {params.cfg:q} --setting {wildcards.score_setting:q}"
+        " --out {output.scores:q} --logs {input.logs:q} > {log:q} 2>&1"
 
 
 rule scoring_sim_unlabelled:
@@ -62,7 +62,7 @@ rule scoring_sim_unlabelled:
         cfg=SC_CFG,
     shell:
         "python -m coralplan.scoring unlabelled --threads {threads} --config-json {params.cfg:q}"
-        " --out {output} --logs {input.logs} > {log} 2>&1"
+        " --out {output:q} --logs {input.logs:q} > {log:q} 2>&1"
 
 
 rule scoring_sim_table_exec:
@@ -91,9 +91,9 @@ rule scoring_sim_table_exec:
         kind=ST.planner_spec(config, SC_DEFAULT)["kind"],
         stem=lambda w, output: os.path.splitext(output.tex)[0],
     shell:
-        "python -m coralplan.scoring table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores}"
-        " --planner {params.planner} --kind {params.kind} --stem {params.stem} --counts {output.counts}"
-        " > {log} 2>&1"
+        "python -m coralplan.scoring table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores:q}"
+        " --planner {params.planner:q} --kind {params.kind:q} --stem {params.stem:q} --counts {output.counts:q}"
+        " > {log:q} 2>&1"
 
 
 # Table II of every further planner in sim.planners: execution_<planner>.*
@@ -118,9 +118,9 @@ rule scoring_sim_table_exec_planner:
         kind=lambda w: ST.planner_spec(config, w.planner)["kind"],
         stem=lambda w, output: os.path.splitext(output.tables[0])[0],
     shell:
-        "python -m coralplan.scoring table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores}"
-        " --planner {wildcards.planner} --kind {params.kind} --stem {params.stem} --counts {output.counts}"
-        " --suffix > {log} 2>&1"
+        "python -m coralplan.scoring table-exec --threads {threads} --config-json {params.cfg:q} --scores {input.scores:q}"
+        " --planner {wildcards.planner:q} --kind {params.kind:q} --stem {params.stem:q} --counts {output.counts:q}"
+        " --suffix > {log:q} 2>&1"
 
 
 # How far each cohort's episodes lie from every threshold (all planners, one table).
@@ -139,11 +139,11 @@ rule scoring_sim_table_margins:
         runtime=5,
     params:
         cfg=SC_ALL_CFG,
-        planners=" ".join(ST.planner_names(config)),
+        planners=list(ST.planner_names(config)),
         stem=lambda w, output: os.path.splitext(output.tables[0])[0],
     shell:
-        "python -m coralplan.scoring table-margins --threads {threads} --config-json {params.cfg:q} --stem {params.stem}"
-        " --planners {params.planners} --logs {input.logs} > {log} 2>&1"
+        "python -m coralplan.scoring table-margins --threads {threads} --config-json {params.cfg:q} --stem {params.stem:q}"
+        " --planners {params.planners:q} --logs {input.logs:q} > {log:q} 2>&1"
 
 
 rule scoring_sim_table_sensitivity:
@@ -165,6 +165,6 @@ rule scoring_sim_table_sensitivity:
         cfg=SC_SENS_CFG,
         stem=lambda w, output: os.path.splitext(output.tex)[0],
     shell:
-        "python -m coralplan.scoring table-sens --threads {threads} --config-json {params.cfg:q} --stem {params.stem}"
-        " --groups {output.groups} --grid {output.grid} --sweep {output.sweep}"
-        " --scores {input.scores} --logs {input.logs} > {log} 2>&1"
+        "python -m coralplan.scoring table-sens --threads {threads} --config-json {params.cfg:q} --stem {params.stem:q}"
+        " --groups {output.groups:q} --grid {output.grid:q} --sweep {output.sweep:q}"
+        " --scores {input.scores:q} --logs {input.logs:q} > {log:q} 2>&1"

@@ -37,7 +37,7 @@ rule sim_scene:
     params:
         cfg=S_EPISODE_CFG,
     shell:
-        "python -m coralplan.sim scene --config-json {params.cfg:q} --out {output} > {log} 2>&1"
+        "python -m coralplan.sim scene --config-json {params.cfg:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule sim_manifest:
@@ -57,7 +57,7 @@ rule sim_manifest:
     params:
         cfg=S_EPISODE_CFG,
     shell:
-        "python -m coralplan.sim manifest --config-json {params.cfg:q} --out {output} > {log} 2>&1"
+        "python -m coralplan.sim manifest --config-json {params.cfg:q} --out {output:q} > {log:q} 2>&1"
 
 
 # One job renders every initial frame (rendering is cheap; the planner then
@@ -83,7 +83,7 @@ rule sim_frames:
         out_dir=lambda w, output: os.path.dirname(output[0]),
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.sim frames --threads {threads} --config-json {params.cfg:q}"
-        " --manifest {input.manifest} --scene {input.scene} --out-dir {params.out_dir} > {log} 2>&1"
+        " --manifest {input.manifest:q} --scene {input.scene:q} --out-dir {params.out_dir:q} > {log:q} 2>&1"
 
 
 rule sim_plans:
@@ -110,9 +110,9 @@ rule sim_plans:
         base=S_PT.base_dir(config),
         adapters=L.ADAPTERS_DIR,
     shell:
-        "python -m coralplan.sim plans --threads {threads} --manifest {input.manifest}"
-        " --frames-dir {params.frames_dir} --spec-json {params.spec:q} --infer-json {params.infer:q} --base-dir {params.base}"
-        " --adapters-dir {params.adapters} --out {output} > {log} 2>&1"
+        "python -m coralplan.sim plans --threads {threads} --manifest {input.manifest:q}"
+        " --frames-dir {params.frames_dir:q} --spec-json {params.spec:q} --infer-json {params.infer:q} --base-dir {params.base:q}"
+        " --adapters-dir {params.adapters:q} --out {output:q} > {log:q} 2>&1"
 
 
 # Labelled episodes run in batches, one job per planner x target x reference
@@ -145,13 +145,13 @@ rule sim_episode_batch:
         runtime=2 * len(ST.batch_outputs(config)),
     params:
         cfg=S_EPISODE_CFG,
-        episodes=lambda w: " ".join(ST.batch_episode_ids(config, w.target, w.primitive)),
+        episodes=lambda w: list(ST.batch_episode_ids(config, w.target, w.primitive)),
         out_dir=lambda w, output: os.path.dirname(output[0]),
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.sim episodes --threads {threads} --config-json {params.cfg:q}"
-        " --manifest {input.manifest} --scene {input.scene} --plans {input.plans}"
-        " --planner {wildcards.planner} --out-dir {params.out_dir} --episodes {params.episodes}"
-        " > {log} 2>&1"
+        " --manifest {input.manifest:q} --scene {input.scene:q} --plans {input.plans:q}"
+        " --planner {wildcards.planner:q} --out-dir {params.out_dir:q} --episodes {params.episodes:q}"
+        " > {log:q} 2>&1"
 
 
 rule sim_episode:
@@ -172,5 +172,5 @@ rule sim_episode:
         cfg=S_EPISODE_CFG,
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.sim episode --threads {threads} --config-json {params.cfg:q}"
-        " --manifest {input.manifest} --scene {input.scene} --plans {input.plans}"
-        " --episode {wildcards.eid} --planner {wildcards.planner} --out {output} > {log} 2>&1"
+        " --manifest {input.manifest:q} --scene {input.scene:q} --plans {input.plans:q}"
+        " --episode {wildcards.eid:q} --planner {wildcards.planner:q} --out {output:q} > {log:q} 2>&1"
