@@ -147,6 +147,9 @@ hardware:
   lighting: ambient
   pairs: {targets: [T1, T2, T3, T4], primitives: [orbit, patch, survey], repetitions: 3, seed: 7}
   sync: {tolerance_s: 0.010, max_spread_s: 0.005}
+  # A recording whose mocap streams span less of its frames, or with fewer valid
+  # post-transient frames, stops the merge (never scored as a failed trial).
+  merge: {min_stream_coverage: 0.9, min_valid_fraction: 0.5}
   # Recordings in logs_dir may be ROS 2 bags: which topic carries what.
   bag:
     topics:

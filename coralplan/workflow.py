@@ -67,8 +67,8 @@ def _check_cross_keys(config: dict[str, Any]) -> None:
             f"scoring.settings ({', '.join(scoring['settings'])})"
         )
     data = config["data"]
-    if data["source"] == "release" and not data["release"]["root"]:
-        raise ConfigError("config key 'data.release.root': required when data.source is 'release'")
+    if data["source"] == "release":
+        _check_release(data["release"])
     fractions = data["split"]["fractions"]
     total = sum(fractions.values())
     if abs(total - 1.0) > 1e-9:
@@ -79,6 +79,25 @@ def _check_cross_keys(config: dict[str, Any]) -> None:
         raise ConfigError(
             "config key 'planner.pretrain.seed': must differ from data.generator.seed "
             "(the pretraining scenes must not repeat CoralVLM's)"
+        )
+
+
+def _check_release(release: dict[str, Any]) -> None:
+    """A release root and its manifest that exist now, checked at parse time like
+    `planner.base`: else the dry run passes and every job is scheduled, to fail in
+    data_records."""
+    root = release["root"]
+    if not root:
+        raise ConfigError("config key 'data.release.root': required when data.source is 'release'")
+    if not Path(root).is_dir():
+        raise ConfigError(
+            f"config key 'data.release.root': '{root}' is not a folder (a CoralVLM release "
+            "holding the manifest and the images)"
+        )
+    if not (Path(root) / release["manifest"]).is_file():
+        raise ConfigError(
+            f"config key 'data.release.manifest': '{release['manifest']}' is not a file in "
+            f"the release root '{root}'"
         )
 
 

@@ -38,6 +38,18 @@ def test_bad_keys_name_the_key(config, mutate, key):
         validate_config(config)
 
 
+def test_release_root_and_manifest_exist_at_parse_time(config, tmp_path):
+    config["data"].update(source="release")
+    config["data"]["release"].update(root=str(tmp_path / "no such release"))
+    with pytest.raises(ConfigError, match="config key 'data.release.root': '.*no such release'"):
+        validate_config(copy.deepcopy(config))
+    config["data"]["release"]["root"] = str(tmp_path)
+    with pytest.raises(ConfigError, match="config key 'data.release.manifest'"):
+        validate_config(copy.deepcopy(config))
+    (tmp_path / config["data"]["release"]["manifest"]).write_text("")
+    validate_config(config)
+
+
 def test_planner_base_is_a_model_folder(config, tmp_path):
     config["planner"]["base"] = str(tmp_path)
     with pytest.raises(ConfigError, match="config key 'planner.base'"):

@@ -64,6 +64,9 @@ EPISODE_SCHEMA = pa.schema(
 MISSION_KEYS = ("termination", "t_end_s", "t_primitive_s", "segments", "thruster_saturation")
 
 
+MERGE_THRESHOLDS = ("min_stream_coverage", "min_valid_fraction")
+
+
 @dataclass(frozen=True)
 class MergeSettings:
     sync_tolerance_s: float = 0.010
@@ -71,18 +74,24 @@ class MergeSettings:
     max_sync_spread_s: float = 0.005  # sync events disagreeing by more than this: error
     ref_supersample: int = 1  # the simulator's sim.camera.ref_supersample
     bag: BagSettings = BagSettings()  # topic map of bag recordings
+    # hardware.merge: below these a recording is refused, not scored. 0 (no check)
+    # for the jobs that only read a recording's start pose (hardware_simulate).
+    min_stream_coverage: float = 0.0
+    min_valid_fraction: float = 0.0
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> MergeSettings:
         """Sync tolerances, the topic map and the simulator's frame rules (the
         same frame selection on both platforms)."""
         sync = config["hardware"]["sync"]
+        thresholds = config["hardware"].get("merge") or {}  # the merge job's config only
         return cls(
             sync_tolerance_s=sync["tolerance_s"],
             transient_s=float(config["sim"]["episode"]["transient_s"]),
             max_sync_spread_s=sync["max_spread_s"],
             ref_supersample=int(config["sim"]["camera"].get("ref_supersample", 1)),
             bag=BagSettings.from_config(config["hardware"]),
+            **{k: float(thresholds[k]) for k in MERGE_THRESHOLDS if k in thresholds},
         )
 
 
@@ -125,6 +134,62 @@ def _asof(times: np.ndarray, track: RigidBodyTrack, tol: float) -> tuple[np.ndar
     return idx, dt
 
 
+def _stream_name(log: HardwareLog, track: RigidBodyTrack) -> str:
+    """Where a rigid body's samples come from: mocap.csv of a folder, a bag's topic."""
+    source = "mocap.csv" if Path(log.folder).is_dir() else "the bag's mocap topic"
+    return f"{source} rigid body '{track.name}'"
+
+
+def stream_coverage(
+    log: HardwareLog, t_mocap: np.ndarray, usable: np.ndarray, settings: MergeSettings
+) -> dict[str, float]:
+    """Per mocap stream, the fraction of the frames' time span (mocap clock, frames
+    not corrupt) that its samples span, within the sync tolerance at either end. A
+    stream cut short (a truncated mocap.csv) covers a fraction of the frames; then
+    most frames would be `unsynchronised` and the recording would score as a
+    failed trial instead of being refused."""
+    times = t_mocap[usable]
+    lo, hi = (float(times.min()), float(times.max())) if len(times) else (0.0, 0.0)
+    out = {}
+    for track in (log.vehicle, log.target):
+        if len(track.t) == 0:
+            out[track.name] = 0.0
+            continue
+        start = max(lo, float(track.t[0]) - settings.sync_tolerance_s)
+        end = min(hi, float(track.t[-1]) + settings.sync_tolerance_s)
+        if hi > lo:
+            out[track.name] = max(0.0, end - start) / (hi - lo)
+        else:
+            out[track.name] = float(start <= lo <= end)
+        if out[track.name] < settings.min_stream_coverage:
+            raise MergeError(
+                f"recording {log.episode_id} ({log.folder}): {_stream_name(log, track)} "
+                f"covers {max(0.0, end - start):.2f} s of the frames' {hi - lo:.2f} s "
+                f"({out[track.name]:.1%}), under hardware.merge.min_stream_coverage "
+                f"{settings.min_stream_coverage:.0%} (a truncated or misaligned mocap stream?)"
+            )
+    return out
+
+
+def _check_scored_frames(
+    log: HardwareLog, valid: np.ndarray, post: np.ndarray, reason: np.ndarray, settings
+) -> float:
+    """Fraction of post-transient frames that are valid (the frames K and C are
+    computed over); under hardware.merge.min_valid_fraction the recording is
+    refused: K of a recording with no scored frames would be 0 by construction."""
+    n_post = int(post.sum())
+    n_ok = int((valid & post).sum())
+    fraction = n_ok / n_post if n_post else 0.0
+    if fraction < settings.min_valid_fraction:
+        why = pd.Series(reason[post & ~valid], dtype=object).value_counts().to_dict()
+        raise MergeError(
+            f"recording {log.episode_id} ({log.folder}): {n_ok} of {n_post} post-transient "
+            f"frames valid ({fraction:.1%}), under hardware.merge.min_valid_fraction "
+            f"{settings.min_valid_fraction:.0%}; excluded: {why or 'no post-transient frames'}"
+        )
+    return fraction
+
+
 def merge_log(log: HardwareLog, settings: MergeSettings) -> tuple[pd.DataFrame, dict, dict]:
     """(frames table in the episode schema, episode metadata, merge report)."""
     ep, man, calib = log.episode, log.manifest, log.calibration
@@ -138,6 +203,7 @@ def merge_log(log: HardwareLog, settings: MergeSettings) -> tuple[pd.DataFrame, 
     dup_t = frames["t_vehicle_s"].duplicated(keep="first").to_numpy()
     reason[dup_t & (reason == None)] = "duplicate_timestamp"  # noqa: E711
 
+    coverage = stream_coverage(log, t_mocap, reason == None, settings)  # noqa: E711
     up = ep.get("mocap_up_axis", "y")
     vi, vdt = _asof(t_mocap, log.vehicle, settings.sync_tolerance_s)
     ti, tdt = _asof(t_mocap, log.target, settings.sync_tolerance_s)
@@ -215,6 +281,7 @@ def merge_log(log: HardwareLog, settings: MergeSettings) -> tuple[pd.DataFrame, 
     t0 = ep.get("primitive_start_vehicle_s")
     t0 = float(ep["execution_start_vehicle_s"] if t0 is None else t0)
     post = t_veh >= t0 + settings.transient_s
+    valid_fraction = _check_scored_frames(log, valid, post, reason, settings)
     table = pd.DataFrame(
         {
             "frame": frames["frame"].astype(np.int32),
@@ -301,6 +368,9 @@ def merge_log(log: HardwareLog, settings: MergeSettings) -> tuple[pd.DataFrame, 
         "missing_masks": missing_mask,
         "max_sync_dt_s": float(np.nanmax(np.maximum(vdt, tdt)[valid])) if valid.any() else None,
         "n_post_transient_valid": int((valid & post).sum()),
+        "post_transient_valid_fraction": valid_fraction,
+        "mocap_stream_coverage": coverage,
+        "thresholds": {k: getattr(settings, k) for k in MERGE_THRESHOLDS},
         "notes": notes,
     }
     return table, meta, report
@@ -349,6 +419,16 @@ def merge_report_table(reports: list[dict], unlabelled: list[str], hw_label: str
         )  # fmt: skip
     for eid in sorted(unlabelled):
         table.add(eid, "excluded: unlabelled recording", *["--"] * (len(table.columns) - 2))
+    limits = {tuple(sorted(r["thresholds"].items())) for r in reports if "thresholds" in r}
+    if len(limits) == 1:
+        limit = dict(limits.pop())
+        table.notes = (
+            "Merged only if each mocap stream spans at least "
+            f"{limit['min_stream_coverage']:.0%} of the recording's frames and at least "
+            f"{limit['min_valid_fraction']:.0%} of its post-transient frames are valid "
+            "(hardware.merge); a recording short of either stops the merge, so no merged "
+            "recording scores K = 0 for want of scored frames.",
+        )
     return table
 
 

@@ -157,6 +157,11 @@ def paired_table(scores: pd.DataFrame, hw_label: str) -> T.Table:
             "reference-matched selection and observation completion."
         ),
         columns=["Outcome", "Simulation", hw_label, "Agreement"],
+        notes=(
+            "Every hardware recording scored here passed the merge's checks "
+            "(hardware.merge: mocap streams cover its frames, enough valid post-transient "
+            "frames; see the merge report): none scores K = 0 for want of scored frames.",
+        ),
     )
     for label, key in (
         ("Target keeping", "keeping_pass"),

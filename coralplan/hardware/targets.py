@@ -145,7 +145,7 @@ JOB_HARDWARE_KEYS = {
     "plans": ("planner",),
     "emulate": (*MANIFEST_KEYS, "turbidity", "lighting", "bag", "twin", "planner"),
     "simulate": (*MANIFEST_KEYS, "turbidity", "lighting", "sync", "bag", "planner"),
-    "merge": ("sync", "bag"),
+    "merge": ("sync", "bag", "merge"),
     "merge_report": (),
     "paired": (),
 }

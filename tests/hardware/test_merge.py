@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -92,3 +94,53 @@ def test_unlabelled_recording_is_not_merged(log_root, tmp_path):
     with pytest.raises(MergeError, match="unlabelled recording"):
         merge_folder(folder, tmp_path / "x.parquet", tmp_path / "x.json", SETTINGS)
     assert not (tmp_path / "x.parquet").exists()
+
+
+# -- recordings refused by hardware.merge (issue: a truncated mocap stream was scored
+# as a failed trial instead of stopping the merge)
+
+CHECKED = MergeSettings(
+    sync_tolerance_s=0.010, transient_s=0.5, min_stream_coverage=0.9, min_valid_fraction=0.5
+)
+
+
+def test_a_truncated_mocap_stream_stops_the_merge_naming_recording_stream_coverage(log_root):
+    folder = make_log(log_root, n_frames=60)
+    mocap = folder / "mocap.csv"
+    lines = mocap.read_text().splitlines(keepends=True)
+    # Mocap runs 0-12.25 s; the frames span 5.35-11.25 s of it. Keep 60 % of the
+    # samples: the stream ends 2.0 s into the frames.
+    mocap.write_text("".join(lines[: int(len(lines) * 0.6)]))
+    with pytest.raises(MergeError) as err:
+        merge_log(lf.read_log(folder), CHECKED)
+    message = str(err.value)
+    assert message.startswith("recording hw-P001 (") and "mocap.csv rigid body 'ROV'" in message
+    covered = re.search(r"covers (\d\.\d\d) s of the frames' 5\.90 s \((\d+\.\d)%\)", message)
+    assert covered, message
+    assert 1.8 < float(covered[1]) < 2.2 and 30 < float(covered[2]) < 37
+    assert "hardware.merge.min_stream_coverage 90%" in message
+
+
+def test_too_few_valid_post_transient_frames_stop_the_merge(log_root):
+    # The target is occluded for most of the primitive: few frames can be scored.
+    folder = make_log(log_root, n_frames=60, occlude_target=(5.6, 10.0))
+    with pytest.raises(MergeError, match=r"post-transient frames valid .*min_valid_fraction"):
+        merge_log(lf.read_log(folder), CHECKED)
+    # Without the thresholds (the simulate job's settings) the same log merges.
+    _, _, report = merge_log(lf.read_log(folder), SETTINGS)
+    assert report["post_transient_valid_fraction"] < 0.5
+
+
+def test_a_complete_recording_reports_its_coverage_and_passes(log_root):
+    _, _, report = merge_log(lf.read_log(make_log(log_root, n_frames=60)), CHECKED)
+    assert report["mocap_stream_coverage"] == {"ROV": 1.0, "T1": 1.0}
+    assert report["post_transient_valid_fraction"] == 1.0
+    assert report["thresholds"] == {"min_stream_coverage": 0.9, "min_valid_fraction": 0.5}
+
+
+def test_the_thresholds_come_from_the_merge_job_config():
+    from coralplan.hardware.targets import job_config
+    from coralplan.workflow import load_config
+
+    settings = MergeSettings.from_config(job_config(load_config(), "merge"))
+    assert (settings.min_stream_coverage, settings.min_valid_fraction) == (0.9, 0.5)

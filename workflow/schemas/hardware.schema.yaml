@@ -72,6 +72,24 @@ properties:
         exclusiveMinimum: 0
         default: 0.005
         description: sync events disagreeing by more than this make the offset unidentifiable (error)
+  merge:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: what a recording must hold to be merged (else the merge stops, naming it)
+    properties:
+      min_stream_coverage:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.9
+        description: least fraction of the frames' time span each mocap stream (vehicle, target) must span
+      min_valid_fraction:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.5
+        description: least fraction of post-transient frames that must be valid (synchronised, not corrupt)
   bag:
     type: object
     additionalProperties: false
