@@ -1,4 +1,9 @@
-"""What made a table: config hash, data source and package versions."""
+"""What made a table: config hash, data source, package versions, CPU numerics.
+
+`cpu`, `numerics` and `packages` describe the machine and environment; the
+reproduction check compares them with its manifest's rather than hashing them
+(coralplan.report.repro, docs/contracts.md).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ import platform
 from collections.abc import Mapping
 from typing import Any
 
+from coralplan.runtime import cpu_info, numerics
 from coralplan.workflow import config_hash
 
 PACKAGES = (
@@ -58,5 +64,7 @@ def provenance(config: Mapping[str, Any], **extra: Any) -> dict[str, Any]:
         "config_hash": config_hash(dict(config)),
         "data_source": data_source_label(config),
         "packages": package_versions(),
+        "cpu": cpu_info(),
+        "numerics": numerics(),
         **extra,
     }

@@ -157,3 +157,53 @@ def test_a_changed_figure_dpi_reruns_only_the_figures(finished_subset, tmp_path)
     jobs = rerun_jobs(finished_subset, "report:\n  dpi: 120\n", tmp_path)
     assert jobs, "a new dpi must redraw the figures"
     assert all(rule.startswith("report_fig_") for rule in jobs), jobs
+
+
+# -- CPU numerics: a job the workflow starts runs under the pinned setting ------------
+
+# Loaded by every Python process of the run through PYTHONPATH: records what the
+# process saw at start (inherited from Snakemake) and at exit (after its own imports).
+_ENV_PROBE = """
+import atexit, json, os, sys
+_out = os.environ.get("CORALPLAN_TEST_ENV_PROBE")
+_keys = {keys!r}
+if _out:
+    _start = {{k: os.environ.get(k) for k in _keys}}
+
+    def _dump():
+        os.makedirs(_out, exist_ok=True)
+        record = {{"argv": sys.argv, "start": _start,
+                  "exit": {{k: os.environ.get(k) for k in _keys}}}}
+        with open(os.path.join(_out, f"{{os.getpid()}}.json"), "w") as fh:
+            json.dump(record, fh)
+
+    atexit.register(_dump)
+"""
+
+
+def test_a_job_started_through_the_workflow_sees_the_pinned_numerics(tree, tmp_path):
+    import json
+
+    from coralplan.runtime import NUMERICS_ENV, cpu_info
+
+    if not cpu_info()["avx2"]:
+        pytest.skip("no AVX2 here: the pin does not apply")
+    work = tmp_path / "tree"
+    shutil.copytree(tree, work)
+    probe = tmp_path / "probe"
+    probe.mkdir()
+    (probe / "sitecustomize.py").write_text(_ENV_PROBE.format(keys=sorted(NUMERICS_ENV)))
+    env = {k: v for k, v in os.environ.items() if k not in NUMERICS_ENV and k != "PYTHONPATH"}
+    env.update(PYTHONPATH=str(probe), CORALPLAN_TEST_ENV_PROBE=str(tmp_path / "seen"))
+    cmd = [sys.executable, "-m", "snakemake", "--configfile", "config/ci.yaml", "--cores", "1"]
+    result = subprocess.run(
+        [*cmd, "results/hardware/pairs.csv"], capture_output=True, text=True, cwd=work, env=env
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    seen = [json.loads(p.read_text()) for p in (tmp_path / "seen").glob("*.json")]
+    jobs = [s for s in seen if "coralplan/hardware/__main__.py" in s["argv"][0]]
+    assert len(jobs) == 1, [s["argv"] for s in seen]
+    # Inherited from Snakemake (which imported coralplan through workflow/common.smk)
+    # and set again by the job's own `import coralplan`.
+    assert jobs[0]["start"] == NUMERICS_ENV
+    assert jobs[0]["exit"] == NUMERICS_ENV

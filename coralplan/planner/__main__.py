@@ -33,10 +33,9 @@ log = logging.getLogger("coralplan.planner")
 
 def _threads(args) -> None:
     pin_threads(threads(args))
-    import torch
+    import torch  # noqa: F401 (imported now so that pin_threads pins it)
 
-    pin_threads(threads(args))  # now torch is imported, pin it too
-    torch.use_deterministic_algorithms(True, warn_only=True)
+    pin_threads(threads(args))  # now torch is imported: pin it, deterministic kernels
 
 
 def cmd_pretrain_data(args) -> None:
