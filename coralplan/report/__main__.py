@@ -12,7 +12,7 @@ import pandas as pd
 from coralplan.commands import Commands
 from coralplan.io import read_parquet, read_parquet_metadata
 from coralplan.provenance import provenance
-from coralplan.report import compare, figures
+from coralplan.report import compare, figures, repro
 from coralplan.scoring.metrics import settings_by_tightness
 from coralplan.sim.scene import colony_footprints
 
@@ -157,6 +157,27 @@ def cmd_confusion(args: argparse.Namespace) -> None:
     _save(fig, args, config)
 
 
+def cmd_manifest(args: argparse.Namespace) -> None:
+    manifest = repro.write_manifest(Path(args.results), args.configfile, args.out)
+    log.info(
+        "manifest of %d files, config %s, written to %s",
+        len(manifest["files"]), manifest["config_hash"], args.out,
+    )  # fmt: skip
+
+
+def cmd_verify(args: argparse.Namespace) -> None:
+    against = Path(args.against)
+    if not against.is_file():
+        raise SystemExit(
+            f"error: no manifest at {against}; write one from a finished run with "
+            f"{repro.regenerate_command(args.configfile, args.results, str(against))}"
+        )
+    report = repro.verify(Path(args.results), against, args.configfile)
+    print("\n".join(report.lines))
+    if not report.ok:
+        raise SystemExit(1)
+
+
 COMMANDS = Commands("report")
 p = COMMANDS.add("compare", cmd_compare, "reproduced vs published numbers and claims", config=True)
 p.add_argument("--published", default=None, help="default resources/paper/published.yaml")
@@ -206,6 +227,22 @@ p = COMMANDS.add(
 p.add_argument("--predictions", nargs="+", required=True)
 p.add_argument("--references", nargs="+", required=True)
 p.add_argument("--out", nargs="+", required=True, help="figure files (.png, .pdf)")
+
+p = COMMANDS.add("manifest", cmd_manifest, "write the reproduction manifest of a finished run")
+p.add_argument("--results", default="results", help="the run's results folder")
+p.add_argument(
+    "--configfile", action="append", default=[], help="config files the run used, in order"
+)
+p.add_argument("--out", default=str(repro.DEFAULT_MANIFEST), help="the manifest to write")
+
+p = COMMANDS.add(
+    "verify", cmd_verify, "did a finished run reproduce the manifest? (exit 0 only if so)"
+)
+p.add_argument("--results", default="results", help="the run's results folder")
+p.add_argument(
+    "--configfile", action="append", default=[], help="config files the run used, in order"
+)
+p.add_argument("--against", default=str(repro.DEFAULT_MANIFEST), help="the manifest")
 
 main = COMMANDS.main
 
