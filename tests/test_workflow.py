@@ -1,5 +1,6 @@
 """The Snakefile parses, validates config before any job, and builds the DAG."""
 
+import json
 import os
 import shutil
 import subprocess
@@ -182,8 +183,6 @@ if _out:
 
 
 def test_a_job_started_through_the_workflow_sees_the_pinned_numerics(tree, tmp_path):
-    import json
-
     from coralplan.runtime import NUMERICS_ENV, cpu_info
 
     if not cpu_info()["avx2"]:
@@ -207,3 +206,22 @@ def test_a_job_started_through_the_workflow_sees_the_pinned_numerics(tree, tmp_p
     # and set again by the job's own `import coralplan`.
     assert jobs[0]["start"] == NUMERICS_ENV
     assert jobs[0]["exit"] == NUMERICS_ENV
+
+
+def test_hardware_merge_from_a_logs_dir_with_a_space_a_quote_and_shell_syntax(tree, tmp_path):
+    """Rules quote every path: a lab folder like `Pool Trials` neither splits an
+    argument nor, with shell syntax in its name, runs anything."""
+    from tests.hardware.conftest import make_log
+
+    logs = tmp_path / "Pool Trials" / "it's $(touch PWNED)"
+    make_log(logs, "hw-P001", n_frames=40)
+    extra = tmp_path / "logs.yaml"
+    extra.write_text(f"hardware:\n  logs_dir: {json.dumps(str(logs))}\n")
+    out = "results/hardware/episodes/hw-P001.parquet"
+    result = run_snakemake(tree, "--configfile", "config/ci.yaml", str(extra), "--cores", "1", out)
+    assert result.returncode == 0, (result.stdout + result.stderr)[-3000:]
+    assert (tree / out).is_file()
+    assert not list(tree.rglob("PWNED")) and not list(tmp_path.rglob("PWNED"))
+    report = json.loads((tree / "results/hardware/merge/hw-P001.json").read_text())
+    assert report["folder"] == str(logs / "hw-P001")
+    shutil.rmtree(tree / "results")  # the module's other tests dry-run an empty tree
