@@ -8,6 +8,13 @@ data:
 planner:
   # A local Qwen2.5-VL-7B-Instruct folder (never downloaded); paper recipe.
   base: /models/Qwen2.5-VL-7B-Instruct # edit: your local folder
+  # Numerics on the GPU (coralplan.runtime, the same for every profile): instead of
+  # the CPU pin, torch.use_deterministic_algorithms(True, warn_only=True),
+  # cudnn.deterministic = True, cudnn.benchmark = False and
+  # CUBLAS_WORKSPACE_CONFIG=:4096:8. That repeats a run on the same GPU model,
+  # driver, CUDA and library versions; bitwise identity across GPU models (or
+  # drivers) is NOT promised: kernels and bf16 reductions differ. The CPU jobs
+  # (simulation, scoring, tables) keep the AVX2 pin.
   compute: {device: cuda, dtype: bfloat16}
   train: {lr: 0.0001, epochs: 5, batch_size: 8}
   resources: {train_mem_mb: 64000, train_runtime: 720, predict_mem_mb: 32000, predict_runtime: 240}

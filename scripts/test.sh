@@ -23,6 +23,12 @@ subset=${CORALPLAN_SUBSET_DIR:-/tmp/coralplan-ci-subset}
 echo "== the CI subset, for real"
 bash scripts/run_subset.sh "$subset"
 
+# Outputs that move fail CI until resources/repro/ci-subset.json is regenerated
+# (the command is printed; README "Did my run reproduce?").
+echo "== the CI subset against its committed reproduction manifest"
+"$bin/python" -m coralplan.report verify --quiet --results "$subset/results" \
+  --configfile config/ci.yaml --against resources/repro/ci-subset.json
+
 echo "== unit tests"
 CORALPLAN_FINISHED_SUBSET="$subset" "$bin/pytest" -q
 

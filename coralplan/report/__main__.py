@@ -173,7 +173,10 @@ def cmd_verify(args: argparse.Namespace) -> None:
             f"{repro.regenerate_command(args.configfile, args.results, str(against))}"
         )
     report = repro.verify(Path(args.results), against, args.configfile)
-    print("\n".join(report.lines))
+    lines = report.lines
+    if args.quiet:
+        lines = [x for x in lines if not x.startswith(("same ", "extra "))]
+    print("\n".join(lines))
     if not report.ok:
         raise SystemExit(1)
 
@@ -243,6 +246,7 @@ p.add_argument(
     "--configfile", action="append", default=[], help="config files the run used, in order"
 )
 p.add_argument("--against", default=str(repro.DEFAULT_MANIFEST), help="the manifest")
+p.add_argument("--quiet", action="store_true", help="print only what is not the same")
 
 main = COMMANDS.main
 

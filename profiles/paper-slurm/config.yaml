@@ -2,7 +2,9 @@
 #
 #   snakemake --workflow-profile profiles/paper-slurm --configfile config/paper.yaml
 #
-# Self-contained (replaces profiles/default, like profiles/slurm). Every rule
+# GPU numerics: deterministic kernels, no bitwise promise across GPU models
+# (config/paper.yaml, README "Did my run reproduce?"); use gres "gpu:<type>:1"
+# to keep one model. Self-contained (replaces profiles/default, like profiles/slurm). Every rule
 # that loads the Qwen2.5-VL-7B planner asks for one GPU here; all other rules
 # keep the threads, mem_mb and runtime they declare (or default-resources
 # below gives them). Fill in what is marked
