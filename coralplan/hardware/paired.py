@@ -308,7 +308,9 @@ def run_paired(
     scores = score_pairs(manifest, hw_paths, sim_paths, criteria)
     label = hardware_label(scores["hw_platform"].tolist())
     prov = provenance(config, hardware_platform=label, criteria=criteria.name)
-    write_parquet(out_scores, scores, metadata={"paired": {"hardware_label": label, **prov}})
+    write_parquet(
+        out_scores, scores, metadata={"paired": {"hardware_label": label}, "provenance": prov}
+    )
     T.write_table(out_table_stem, paired_table(scores, label), prov)
     agree = agreement_table(scores, label)
     stem = Path(out_agreement_stem)

@@ -2,8 +2,9 @@
 
 What is checked (every file under the results folder but `logs/` and `benchmarks/`):
 - text tables and reports (`.csv`, `.md`, `.tex`): hashed with their provenance
-  stamp dropped, the leading block of `% key: ...`, `<!-- key: ... -->` and
-  `# key: ...` lines (host-specific: CPU model, package versions, paths);
+  stamp dropped, every `# key: ...` line of a CSV, `<!-- key: ... -->` line of a
+  Markdown file and `% key: ...` line of a LaTeX file (host-specific: CPU model,
+  package versions, paths);
 - Parquet frames (splits, records, predictions, episode logs, scores: what the
   tables and figures are drawn from): hashed per column over the Arrow data, with
   the file's `coralplan.*` metadata but `coralplan.provenance`, so neither the
@@ -44,8 +45,14 @@ BINARY_SUFFIXES = (".safetensors",)
 # Text files up to this size keep their lines in the manifest, so that a
 # difference can be shown as the first differing cell or line.
 LINES_MAX_BYTES = 64 * 1024
-STAMP = re.compile(r"^(% |<!-- |# )[A-Za-z_]\w*: ")
-STAMP_LINE = re.compile(r"^(?:% |<!-- |# )([A-Za-z_]\w*): (.*?)(?: -->)?$")
+# Provenance stamp lines (coralplan.tables): comment lines `KEY: value`, in the
+# comment syntax of each format, wherever they are (compare_to_paper.md has a
+# heading above its stamp).
+STAMP = {
+    ".csv": re.compile(r"^# ([A-Za-z_]\w*): (.*)$"),
+    ".md": re.compile(r"^<!-- ([A-Za-z_]\w*): (.*) -->$"),
+    ".tex": re.compile(r"^% ([A-Za-z_]\w*): (.*)$"),
+}
 # Stamp keys that describe the environment (the rest, e.g. data_source, are per run).
 ENV_KEYS = ("packages", "numerics", "cpu")
 
@@ -77,20 +84,20 @@ def _sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def split_stamp(text: str) -> tuple[list[str], list[str]]:
-    """(stamp lines, the other lines) of a text file: the stamp is the leading block."""
-    lines = text.splitlines()
-    n = 0
-    while n < len(lines) and STAMP.match(lines[n]):
-        n += 1
-    return lines[:n], lines[n:]
+def split_stamp(text: str, suffix: str) -> tuple[list[str], list[str]]:
+    """(stamp lines, the other lines) of a `.csv`, `.md` or `.tex` file."""
+    pattern = STAMP[suffix]
+    stamp, rest = [], []
+    for line in text.splitlines():
+        (stamp if pattern.match(line) else rest).append(line)
+    return stamp, rest
 
 
-def stamp_values(stamp: Iterable[str]) -> dict[str, Any]:
+def stamp_values(stamp: Iterable[str], suffix: str) -> dict[str, Any]:
     """`key: value` of each stamp line (JSON values decoded)."""
     out = {}
     for line in stamp:
-        key, value = STAMP_LINE.match(line).groups()
+        key, value = STAMP[suffix].match(line).groups()
         try:
             out[key] = json.loads(value)
         except json.JSONDecodeError:
@@ -130,7 +137,7 @@ def parquet_digest(path: Path) -> dict[str, Any]:
 
 
 def text_digest(path: Path) -> dict[str, Any]:
-    _, lines = split_stamp(path.read_text(encoding="utf-8"))
+    _, lines = split_stamp(path.read_text(encoding="utf-8"), path.suffix)
     body = "\n".join(lines) + "\n"
     entry: dict[str, Any] = {"kind": "text", "sha256": _sha(body.encode())}
     if len(body.encode()) <= LINES_MAX_BYTES:
@@ -166,8 +173,8 @@ def run_environment(results: Path) -> dict[str, Any]:
     process's where no table carries one."""
     for rel in checked_files(results):
         if rel.endswith(".csv"):
-            stamp, _ = split_stamp((results / rel).read_text(encoding="utf-8"))
-            values = stamp_values(stamp)
+            stamp, _ = split_stamp((results / rel).read_text(encoding="utf-8"), ".csv")
+            values = stamp_values(stamp, ".csv")
             if "packages" in values:
                 return {key: values.get(key, "not recorded") for key in ENV_KEYS}
     return {"packages": package_versions(), "numerics": numerics(), "cpu": cpu_info()}

@@ -114,11 +114,14 @@ def test_other_libraries_or_no_avx2_are_said_so(run_and_manifest, tmp_path):
     assert "this run's CPU (Old CPU) has no AVX2" in text
 
 
-def test_stamp_lines_are_the_leading_block_only():
-    stamp, body = repro.split_stamp("# config_hash: abc\n# cpu: {}\nsection,Prim\n# x: 1\n")
-    assert stamp == ["# config_hash: abc", "# cpu: {}"]
-    assert body == ["section,Prim", "# x: 1"]
-    assert repro.stamp_values(['<!-- packages: {"a": "1"} -->']) == {"packages": {"a": "1"}}
+def test_stamp_lines_are_the_comment_lines_of_each_format():
+    stamp, body = repro.split_stamp("# config_hash: abc\n# cpu: {}\nsection,Prim\n", ".csv")
+    assert stamp == ["# config_hash: abc", "# cpu: {}"] and body == ["section,Prim"]
+    md = '# Heading: not a stamp\n\ntext\n<!-- packages: {"a": "1"} -->\n**Table**\n'
+    stamp, body = repro.split_stamp(md, ".md")
+    assert body == ["# Heading: not a stamp", "", "text", "**Table**"]
+    assert repro.stamp_values(stamp, ".md") == {"packages": {"a": "1"}}
+    assert repro.split_stamp("% cpu: {}\n\\begin{table}\n", ".tex")[1] == ["\\begin{table}"]
 
 
 def test_verify_without_a_manifest_says_how_to_write_one(tmp_path):
