@@ -60,6 +60,9 @@ NUMERICS_ENV = {
     "MKL_CBWR": "AVX2",
     "ONEDNN_MAX_CPU_ISA": "AVX2",
     "DNNL_MAX_CPU_ISA": "AVX2",  # oneDNN before 2.x reads this name
+    # numpy's own SIMD loops (exp, log, sin, ...) stop at AVX2 too (names of numpy 2.4's
+    # dispatch groups; read when numpy is imported, after coralplan).
+    "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR",
 }
 # `CORALPLAN_CPU_NUMERICS=native` leaves the libraries their own choice (the pin's
 # benchmark compares both); results made so say so in their provenance.
