@@ -69,8 +69,8 @@ def _check_cross_keys(config: dict[str, Any]) -> None:
             f"scoring.settings ({', '.join(scoring['settings'])})"
         )
     data = config["data"]
-    if data["source"] == "release" and not data["release"]["root"]:
-        raise ConfigError("config key 'data.release.root': required when data.source is 'release'")
+    if data["source"] == "release":
+        _check_release(data["release"])
     fractions = data["split"]["fractions"]
     total = sum(fractions.values())
     if abs(total - 1.0) > 1e-9:
@@ -187,6 +187,25 @@ def _check_tether(sim: dict[str, Any]) -> None:
             f"config key 'sim.tether.length_m': {tether['length_m']} m is longer than the "
             f"pool's diagonal ({diagonal:.2f} m for sim.pool {pool['length_m']} x "
             f"{pool['width_m']} x {pool['depth_m']} m)"
+        )
+
+
+def _check_release(release: dict[str, Any]) -> None:
+    """A release root and its manifest that exist now, checked at parse time like
+    `planner.base`: else the dry run passes and every job is scheduled, to fail in
+    data_records."""
+    root = release["root"]
+    if not root:
+        raise ConfigError("config key 'data.release.root': required when data.source is 'release'")
+    if not Path(root).is_dir():
+        raise ConfigError(
+            f"config key 'data.release.root': '{root}' is not a folder (a CoralVLM release "
+            "holding the manifest and the images)"
+        )
+    if not (Path(root) / release["manifest"]).is_file():
+        raise ConfigError(
+            f"config key 'data.release.manifest': '{release['manifest']}' is not a file in "
+            f"the release root '{root}'"
         )
 
 

@@ -1,7 +1,10 @@
 """The Snakefile parses, validates config before any job, and builds the DAG."""
 
+import json
 import os
+import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -132,3 +135,70 @@ def test_a_changed_figure_dpi_reruns_only_the_figures(finished_subset, tmp_path)
     jobs = rerun_jobs(finished_subset, "report:\n  dpi: 120\n", tmp_path)
     assert jobs, "a new dpi must redraw the figures"
     assert all(rule.startswith("report_fig_") for rule in jobs), jobs
+
+
+# -- CPU numerics: a job the workflow starts runs under the pinned setting ------------
+
+# Loaded by every Python process of the run through PYTHONPATH: records what the
+# process saw at start (inherited from Snakemake) and at exit (after its own imports).
+_ENV_PROBE = """
+import atexit, json, os, sys
+_out = os.environ.get("CORALPLAN_TEST_ENV_PROBE")
+_keys = {keys!r}
+if _out:
+    _start = {{k: os.environ.get(k) for k in _keys}}
+
+    def _dump():
+        os.makedirs(_out, exist_ok=True)
+        record = {{"argv": sys.argv, "start": _start,
+                  "exit": {{k: os.environ.get(k) for k in _keys}}}}
+        with open(os.path.join(_out, f"{{os.getpid()}}.json"), "w") as fh:
+            json.dump(record, fh)
+
+    atexit.register(_dump)
+"""
+
+
+def test_a_job_started_through_the_workflow_sees_the_pinned_numerics(tree, tmp_path):
+    from coralplan.runtime import NUMERICS_ENV, cpu_info
+
+    if not cpu_info()["avx2"]:
+        pytest.skip("no AVX2 here: the pin does not apply")
+    work = tmp_path / "tree"
+    shutil.copytree(tree, work)
+    probe = tmp_path / "probe"
+    probe.mkdir()
+    (probe / "sitecustomize.py").write_text(_ENV_PROBE.format(keys=sorted(NUMERICS_ENV)))
+    env = {k: v for k, v in os.environ.items() if k not in NUMERICS_ENV and k != "PYTHONPATH"}
+    env.update(PYTHONPATH=str(probe), CORALPLAN_TEST_ENV_PROBE=str(tmp_path / "seen"))
+    cmd = [sys.executable, "-m", "snakemake", "--configfile", "config/ci.yaml", "--cores", "1"]
+    result = subprocess.run(
+        [*cmd, "results/hardware/pairs.csv"], capture_output=True, text=True, cwd=work, env=env
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    seen = [json.loads(p.read_text()) for p in (tmp_path / "seen").glob("*.json")]
+    jobs = [s for s in seen if "coralplan/hardware/__main__.py" in s["argv"][0]]
+    assert len(jobs) == 1, [s["argv"] for s in seen]
+    # Inherited from Snakemake (which imported coralplan through workflow/common.smk)
+    # and set again by the job's own `import coralplan`.
+    assert jobs[0]["start"] == NUMERICS_ENV
+    assert jobs[0]["exit"] == NUMERICS_ENV
+
+
+def test_hardware_merge_from_a_logs_dir_with_a_space_a_quote_and_shell_syntax(tree, tmp_path):
+    """Rules quote every path: a lab folder like `Pool Trials` neither splits an
+    argument nor, with shell syntax in its name, runs anything."""
+    from tests.hardware.conftest import make_log
+
+    logs = tmp_path / "Pool Trials" / "it's $(touch PWNED)"
+    make_log(logs, "hw-P001", n_frames=40)
+    extra = tmp_path / "logs.yaml"
+    extra.write_text(f"hardware:\n  logs_dir: {json.dumps(str(logs))}\n")
+    out = "results/hardware/episodes/hw-P001.parquet"
+    result = run_snakemake(tree, "--configfile", "config/ci.yaml", str(extra), "--cores", "1", out)
+    assert result.returncode == 0, (result.stdout + result.stderr)[-3000:]
+    assert (tree / out).is_file()
+    assert not list(tree.rglob("PWNED")) and not list(tmp_path.rglob("PWNED"))
+    report = json.loads((tree / "results/hardware/merge/hw-P001.json").read_text())
+    assert report["folder"] == str(logs / "hw-P001")
+    shutil.rmtree(tree / "results")  # the module's other tests dry-run an empty tree

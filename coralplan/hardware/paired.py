@@ -157,6 +157,11 @@ def paired_table(scores: pd.DataFrame, hw_label: str) -> T.Table:
             "reference-matched selection and observation completion."
         ),
         columns=["Outcome", "Simulation", hw_label, "Agreement"],
+        notes=(
+            "Every hardware recording scored here passed the merge's checks "
+            "(hardware.merge: mocap streams cover its frames, enough valid post-transient "
+            "frames; see the merge report): none scores K = 0 for want of scored frames.",
+        ),
     )
     for label, key in (
         ("Target keeping", "keeping_pass"),
@@ -303,7 +308,9 @@ def run_paired(
     scores = score_pairs(manifest, hw_paths, sim_paths, criteria)
     label = hardware_label(scores["hw_platform"].tolist())
     prov = provenance(config, hardware_platform=label, criteria=criteria.name)
-    write_parquet(out_scores, scores, metadata={"paired": {"hardware_label": label, **prov}})
+    write_parquet(
+        out_scores, scores, metadata={"paired": {"hardware_label": label}, "provenance": prov}
+    )
     T.write_table(out_table_stem, paired_table(scores, label), prov)
     agree = agreement_table(scores, label)
     stem = Path(out_agreement_stem)

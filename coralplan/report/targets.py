@@ -8,7 +8,6 @@ as "not available" in the comparison and its figures are not built.
 
 from __future__ import annotations
 
-import shlex
 from collections.abc import Mapping
 from typing import Any
 
@@ -155,15 +154,16 @@ def failure_cohorts(config: Mapping[str, Any]) -> list[str]:
     return list(dict.fromkeys([*refs[:1], sim_planner(config)]))
 
 
-def failure_args(config: Mapping[str, Any]) -> str:
-    """`--cohort NAME SCORES EPISODES_DIR` for each cohort of `failure_cohorts`."""
+def failure_args(config: Mapping[str, Any]) -> list[str]:
+    """`--cohort NAME SCORES EPISODES_DIR` for each cohort of `failure_cohorts`, as a
+    list the rule quotes item by item (`{params.cohorts:q}`)."""
     main = config["scoring"]["main_setting"]
     args = []
     for p in failure_cohorts(config):
         logs = sim_targets.episode_logs(config, p)
         episodes_dir = logs[0].rsplit("/", 1)[0]
         args += ["--cohort", p, sim_targets.score_file(config, p, main), episodes_dir]
-    return " ".join(shlex.quote(a) for a in args)
+    return args
 
 
 def settings(config: Mapping[str, Any]) -> list[str]:
@@ -194,8 +194,9 @@ def compare_inputs(config: Mapping[str, Any]) -> dict[str, list[str]]:
     return out
 
 
-def compare_args(config: Mapping[str, Any]) -> str:
-    """Command-line arguments naming the same files as `compare_inputs`."""
+def compare_args(config: Mapping[str, Any]) -> list[str]:
+    """Command-line arguments naming the same files as `compare_inputs` (the rule
+    quotes each one)."""
     args = []
     if enabled(config, "data"):
         args += ["--records", layout.RECORDS, "--dhash", layout.DHASH]
@@ -207,7 +208,7 @@ def compare_args(config: Mapping[str, Any]) -> str:
             args += ["--scores", f"factorial:{s}={factorial_scores(config, s)}"]
     if enabled(config, "hardware"):
         args += ["--paired", config["report"]["paired_scores"]]
-    return " ".join(shlex.quote(a) for a in args)
+    return args
 
 
 def figure_names(config: Mapping[str, Any]) -> list[str]:
