@@ -12,13 +12,18 @@ unknown value is as good as a missing one and is never guessed. Execution additi
 requires a supported primitive; an unsupported primitive (top-view) or an
 unknown one is never remapped, the plan is simply non-executable.
 
-`parse_plan` never raises, whatever the text (fuzzed in tests/planner).
+`parse_plan` never raises, whatever the text (fuzzed in tests/planner). What
+its catch-all catches is counted in `CAUGHT` and logged: an exception there is
+a parser bug, never a plan the model failed to write (the tests assert that
+nothing is caught).
 """
 
 from __future__ import annotations
 
+import collections
 import functools
 import json
+import logging
 import re
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -32,6 +37,9 @@ SYNONYMS_PATH = RESOURCES / "planner" / "synonyms.yaml"
 MIN_ACCEPTED_FIELDS = 3
 # Bound the work on pathological inputs (the parser must never hang either).
 MAX_TEXT_CHARS = 20_000
+# Exceptions the catch-all of `parse_plan` caught, by type name (see the module doc).
+CAUGHT: collections.Counter[str] = collections.Counter()
+_log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -191,7 +199,9 @@ def parse_plan(text: Any) -> ParsedPlan:
     """Parse raw model text into a plan. Never raises."""
     try:
         return _parse(text)
-    except Exception:  # noqa: BLE001 - the contract is "never raises"; a bug here is a failed parse
+    except Exception as exc:  # noqa: BLE001 - the contract is "never raises"; counted and logged
+        CAUGHT[type(exc).__name__] += 1
+        _log.warning("parse_plan: _parse raised %r; the text counts as an empty plan", exc)
         return ParsedPlan(None, None, None, None, 0, False, False, "none")
 
 
@@ -232,6 +242,7 @@ def parse_many(texts: list[str]) -> list[ParsedPlan]:
 
 
 __all__ = [
+    "CAUGHT",
     "MIN_ACCEPTED_FIELDS",
     "ParsedPlan",
     "SYNONYMS_PATH",

@@ -1,13 +1,24 @@
 """The CoralPlan output parser: every branch, the synonym map, the >= 3 rule, fuzz."""
 
 import json
+import logging
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from coralplan import vocab
+from coralplan.planner import parser
 from coralplan.planner.parser import load_synonyms, normalise_value, parse_plan, plan_to_json
+
+
+@pytest.fixture(autouse=True)
+def nothing_caught():
+    """Every test here: the catch-all of parse_plan caught nothing (no hidden _parse bug)."""
+    parser.CAUGHT.clear()
+    yield
+    assert not parser.CAUGHT, f"parse_plan's catch-all caught {dict(parser.CAUGHT)}"
+
 
 FULL = {
     "primitive": "orbit",
@@ -157,3 +168,143 @@ json_like = st.recursive(
 def test_fuzz_structured_json(obj, wrapper):
     plan = parse_plan(wrapper.replace("{}", json.dumps(obj)))
     assert plan.executable <= plan.accepted
+
+
+def test_catch_all_counts_and_logs_what_it_caught(monkeypatch, caplog):
+    """A bug inside _parse is reported, not taken for a plan the model failed to write."""
+
+    def broken(text):
+        raise TypeError("list-valued field")
+
+    monkeypatch.setattr(parser, "_parse", broken)
+    with caplog.at_level(logging.WARNING, logger=parser.__name__):
+        plan = parse_plan(json.dumps(FULL))
+    assert (plan.n_fields, plan.accepted, plan.method) == (0, False, "none")
+    assert parser.CAUGHT == {"TypeError": 1}
+    assert "list-valued field" in caplog.text
+    parser.CAUGHT.clear()  # expected here; the autouse check guards every other test
+
+
+# ---------------------------------------------------------------- boundaries
+
+
+@pytest.mark.parametrize(("n", "accepted"), [(2, False), (3, True), (4, True)])
+def test_three_field_rule_at_its_boundary(n, accepted):
+    """Accepted iff recovered >= 3: 2 (below) rejected, 3 (at) and 4 (above) accepted."""
+    slots = {s: FULL[s] for s in vocab.PLAN_SLOTS[:n]}
+    plan = parse_plan(json.dumps(slots))
+    assert (plan.n_fields, plan.accepted, plan.executable) == (n, accepted, accepted)
+
+
+DECOY = {"primitive": "survey", "view": "wide", "priority": "low", "task_type": "area_mapping"}
+
+
+@pytest.mark.parametrize(
+    ("n_outer", "n_inner", "winner"),
+    [
+        (2, 3, "inner"),  # inner names one slot more: inner
+        (2, 2, "outer"),  # a tie: the outer object
+        (3, 2, "outer"),  # outer names one slot more: outer
+        (3, 3, "outer"),  # a tie at the acceptance boundary: still the outer object
+    ],
+)
+def test_nested_plan_tie_rule(n_outer, n_inner, winner):
+    """Fields come from the object or one dict nested in it, whichever names more slots;
+    the outer one on a tie (its values are DECOY's, the nested one's FULL's)."""
+    outer = {s: DECOY[s] for s in vocab.PLAN_SLOTS[:n_outer]}
+    inner = {s: FULL[s] for s in vocab.PLAN_SLOTS[:n_inner]}
+    plan = parse_plan(json.dumps({**outer, "plan": inner}))
+    expected = outer if winner == "outer" else inner
+    assert plan.slots() == {s: expected.get(s) for s in vocab.PLAN_SLOTS}
+
+
+# ---------------------------------------------------------------- fuzzing the success path
+# Valid plans are generated, written the ways a model writes them (fences, prose,
+# any case, the map's synonyms for keys and values, extra and duplicate keys, a
+# nested plan, truncation), and the parse must recover exactly the generated plan.
+
+_RAW = parser.yaml.safe_load(parser.SYNONYMS_PATH.read_text(encoding="utf-8"))
+KEY_NAMES = {s: sorted({s.replace("_", " "), *_RAW["keys"].get(s, [])}) for s in vocab.PLAN_SLOTS}
+VALUE_NAMES = {
+    s: {v: sorted({v, vocab.label(s, v), *_RAW["values"][s].get(v, [])}) for v in vocab.values(s)}
+    for s in vocab.PLAN_SLOTS
+}
+PROSE = ["", "Sure.", "Here is the plan for the coral.", "I picked this because it fits the task!"]
+EXTRA = {"reason": "the target is small", "confidence": 0.7, "notes": None, "steps": [1, 2]}
+
+
+def _case(draw, text):
+    return draw(st.sampled_from([str.lower, str.upper, str.title, str.swapcase, str]))(text)
+
+
+@st.composite
+def written_plans(draw):
+    """(text, the slots the parse must recover, the method that must recover them)."""
+    n = draw(st.integers(2, 4))
+    slots = draw(st.permutations(vocab.PLAN_SLOTS))[:n]
+    plan = {s: draw(st.sampled_from(vocab.values(s))) for s in slots}
+    # A slot written as a synonym key (any separators, any case) and a synonym value.
+    keys = {
+        s: _case(
+            draw, draw(st.sampled_from(KEY_NAMES[s])).replace(" ", draw(st.sampled_from(" _-")))
+        )
+        for s in slots
+    }
+    values = {s: _case(draw, draw(st.sampled_from(VALUE_NAMES[s][plan[s]]))) for s in slots}
+    form = draw(st.sampled_from(["fenced", "bare", "nested", "duplicates", "regex", "truncated"]))
+    before, after = draw(st.sampled_from(PROSE)), draw(st.sampled_from(PROSE))
+    extra = draw(st.dictionaries(st.sampled_from(sorted(EXTRA)), st.none(), max_size=2))
+    pairs = [(keys[s], values[s]) for s in slots] + [(k, EXTRA[k]) for k in extra]
+    pairs = draw(st.permutations(pairs))
+    expected = {s: plan.get(s) for s in vocab.PLAN_SLOTS}
+    if form in ("regex", "truncated"):
+        if form == "regex":
+            sep = draw(st.sampled_from([", ", "; ", "\n"]))
+            body = sep.join(
+                f"{keys[s]}{draw(st.sampled_from([': ', '=', ' = ']))}{values[s]}" for s in slots
+            )
+        else:
+            # A JSON object cut after its k-th pair: no object is left to decode, the
+            # per-field expressions recover the slots of the complete pairs only.
+            k = draw(st.integers(1, len(pairs)))
+            body = "{" + ", ".join(f"{json.dumps(a)}: {json.dumps(b)}" for a, b in pairs[:k]) + ","
+            kept = {a for a, _ in pairs[:k]}
+            expected = {
+                s: plan[s] if s in plan and keys[s] in kept else None for s in vocab.PLAN_SLOTS
+            }
+        method = "regex" if any(v is not None for v in expected.values()) else "none"
+        return f"{before}\n{body}\n{after}", expected, method
+    padded = [
+        (a, f"{draw(st.sampled_from(['', ' ', '  ']))}{b}" if isinstance(b, str) else b)
+        for a, b in pairs
+    ]
+    if form == "duplicates":
+        # The same key twice: JSON keeps the last; a synonym key after the slot's first
+        # key is ignored (the first key naming a slot wins).
+        slot = draw(st.sampled_from(slots))
+        other = next(v for v in vocab.values(slot) if v != plan[slot])
+        synonym = draw(st.sampled_from([k for k in KEY_NAMES[slot] if k != keys[slot]]))
+        padded = [(keys[slot], other), *padded, (synonym, other)]
+    body = "{" + ", ".join(f"{json.dumps(a)}: {json.dumps(b)}" for a, b in padded) + "}"
+    if form == "nested":
+        # Fewer stray outer slots than the nested plan names: the nested plan wins.
+        strays = draw(st.integers(0, n - 1))
+        outer = ", ".join(f'"{s}": "{DECOY[s]}"' for s in vocab.PLAN_SLOTS[:strays])
+        body = "{" + (outer + ", " if outer else "") + f'"plan": {body}' + "}"
+    if form == "fenced":
+        fence = draw(st.sampled_from(["```json\n", "```JSON\n", "```\n", "``` json\n"]))
+        return f"{before}\n{fence}{body}\n```\n{after}", expected, "fenced"
+    return f"{before} {body} {after}", expected, "bare"
+
+
+@settings(max_examples=400, deadline=None)
+@given(written_plans())
+def test_fuzz_written_plans_are_recovered(case):
+    text, expected, method = case
+    plan = parse_plan(text)
+    n = sum(v is not None for v in expected.values())
+    assert plan.slots() == expected, text
+    assert plan.method == method, text
+    assert plan.n_fields == n
+    assert plan.accepted == (n >= 3)
+    assert plan.executable == (n >= 3 and expected["primitive"] in vocab.SUPPORTED_PRIMITIVES)
