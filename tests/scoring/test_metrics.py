@@ -192,3 +192,139 @@ def test_geometry_distance_azimuth_and_axis():
     assert np.allclose(geometry.target_azimuth_deg(cam, tgt, yaw90), [-90, 0, 90])
     assert np.allclose(geometry.survey_axis_position(cam, tgt, identity, [2, 0, 0]), [1, 0, -1])
     assert np.isnan(geometry.survey_axis_position(cam, tgt, identity, None)).all()
+
+
+# ---------------------------------------------------------------- boundaries
+# Every comparison of the paper's definitions, at its threshold and one step either
+# side. Inputs are built so that the computed quantity equals the threshold exactly
+# in floating point (derivations in the comments), so `>=` and `>` give different
+# verdicts exactly where the paper says.
+
+
+def _mask_frames(n_on: list[int]) -> pd.DataFrame:
+    """One 4x4 frame per entry: the reference mask is the full image (16 px) and the
+    observed mask its first `n` pixels, so IoU = n / 16 exactly (n <= 16)."""
+    full = np.ones((4, 4), bool)
+    rles = []
+    for n in n_on:
+        obs = np.zeros(16, bool)
+        obs[:n] = True
+        rles.append(masks.rle_encode(obs.reshape(4, 4)))
+    frames = _frames(len(n_on), [True] * len(n_on))
+    frames["obs_rle"] = rles
+    frames["ref_rle"] = [masks.rle_encode(full)] * len(n_on)
+    return frames
+
+
+@pytest.mark.parametrize(("n_on", "kept"), [(7, False), (8, True), (9, True)])
+def test_iou_threshold_is_inclusive(n_on, kept):
+    # IoU = 7/16 = 0.4375 < 0.5, 8/16 = 0.5 exactly (both integers, one division),
+    # 9/16 = 0.5625 > 0.5. A frame counts towards K iff IoU >= 0.5.
+    frames = _mask_frames([n_on] * 5)
+    assert metrics.frame_ious(frames)[0] == n_on / 16
+    out = metrics.score_episode(frames, _episode("orbit"), MAIN)
+    assert out["K"] == (1.0 if kept else 0.0)
+    assert metrics.target_keeping([n_on / 16], 0.5) == (1.0 if kept else 0.0)
+
+
+def _keeping_frames(n_kept: int, n: int = 20) -> pd.DataFrame:
+    return _frames(n, [True] * n_kept + [False] * (n - n_kept), distance=0.30)
+
+
+@pytest.mark.parametrize(("n_kept", "passes"), [(15, False), (16, True), (17, True)])
+def test_keeping_threshold_is_inclusive(n_kept, passes):
+    # K = n_kept / 20 from np.mean of 20 booleans: the sum is an exact integer and one
+    # division rounds it to the double nearest 15/20 = 0.75, 16/20 = 0.8 (the same
+    # double as the literal 0.8 the threshold is) and 17/20 = 0.85. Pass iff K >= 0.8.
+    frames = _keeping_frames(n_kept)
+    out = metrics.score_episode(frames, _episode("patch", "patch"), MAIN)
+    assert out["K"] == n_kept / 20 and out["keeping_pass"] is passes
+    assert out["coverage_pass"] and out["O"] == int(passes)  # d = d*: coverage holds
+
+
+@pytest.mark.parametrize(("n_kept", "passes"), [(15, False), (16, True), (17, True)])
+def test_cached_rescoring_keeping_threshold_is_inclusive(n_kept, passes):
+    """rescore.score_cached applies K >= 0.8 itself: the same boundary."""
+    from coralplan.scoring import rescore
+
+    frames = _keeping_frames(n_kept)
+    scored = metrics.evaluated_frames(frames)
+    ep = rescore.EpisodeCache(_episode("patch", "patch"), scored, metrics.frame_ious(scored), 20)
+    out = rescore.score_cached(ep, MAIN)
+    assert out["K"] == n_kept / 20 and out["keeping_pass"] is passes and out["O"] == int(passes)
+
+
+# Patch tolerance in binary fractions: d* = 0.25 and eps = 0.125, so |d - d*| is exact;
+# the paper's 0.30/0.05 are not representable (abs(0.35 - 0.30) == 0.04999999999999999).
+BINARY_PATCH = metrics.Criteria(patch_standoff_m=0.25, patch_tolerance_m=0.125)
+STEP = 2.0**-10  # exactly representable, and d +- STEP stays exact
+
+
+@pytest.mark.parametrize(
+    ("d", "held"),
+    [
+        (0.375 - STEP, True),  # |d - d*| = 0.125 - 2^-10 < eps
+        (0.375, True),  # |0.375 - 0.25| = 0.125 = eps exactly
+        (0.375 + STEP, False),  # 0.125 + 2^-10 > eps
+        (0.125, True),  # below the standoff: |0.125 - 0.25| = 0.125 = eps
+        (0.125 - STEP, False),
+    ],
+)
+def test_patch_tolerance_is_inclusive(d, held):
+    assert metrics.patch_hold_fraction([d], 0.25, 0.125) == (1.0 if held else 0.0)
+    frames = _frames(5, [True] * 5, distance=d)
+    out = metrics.score_episode(frames, _episode("patch", "patch"), BINARY_PATCH)
+    assert out["coverage_measure"] == (1.0 if held else 0.0) and out["coverage_pass"] is held
+
+
+@pytest.mark.parametrize(("n_held", "passes"), [(15, False), (16, True), (17, True)])
+def test_patch_hold_fraction_threshold_is_inclusive(n_held, passes):
+    # hold = n_held / 20 (np.mean of 20 booleans, as for K): 0.75, 0.8 (= rho_p's
+    # double), 0.85. The criterion is hold >= rho_p = 0.8. Held frames sit at d* = 0.25,
+    # the others at 0.5 (|0.5 - 0.25| = 0.25 > eps).
+    d = np.r_[np.full(n_held, 0.25), np.full(20 - n_held, 0.5)]
+    passed, hold = metrics.coverage("patch", pd.DataFrame({"distance_m": d}), BINARY_PATCH)
+    assert hold == n_held / 20 and passed is passes
+
+
+@pytest.mark.parametrize(
+    ("azimuth", "passes"),
+    [
+        ([0.0, 149.75], False),
+        ([0.0, 150.0], True),  # degrees(radians(150)) round-trips to exactly 150.0
+        ([0.0, 150.25], True),
+        ([170.0, -40.0], True),  # across the seam: unwrapped 170 -> 320, exactly 150.0
+        ([170.0, -40.25], False),  # unwrapped 170 -> 319.75: 149.75
+    ],
+)
+def test_orbit_span_threshold_is_inclusive(azimuth, passes):
+    passed, span = metrics.coverage("orbit", pd.DataFrame({"azimuth_deg": azimuth}), MAIN)
+    assert passed is passes
+    if azimuth[1] == 150.0 or azimuth[1] == -40.0:
+        assert span == 150.0
+
+
+@pytest.mark.parametrize(
+    ("end", "passes"),
+    [
+        (3.5 - 2.0**-20, False),
+        (3.5, False),  # span = 3.5 - 0 = L_s exactly: strict > fails
+        (3.5 + 2.0**-20, True),
+    ],
+)
+def test_survey_span_threshold_is_strict(end, passes):
+    s = np.array([0.0, 1.0, end])
+    passed, span = metrics.coverage("survey", pd.DataFrame({"survey_s_m": s}), MAIN)
+    assert span == end and passed is passes
+    frames = _frames(3, [True] * 3, survey=s)
+    assert metrics.score_episode(frames, _episode("survey", "survey"), MAIN)["O"] == int(passes)
+
+
+@pytest.mark.parametrize(("n_slots", "selected"), [(2, False), (3, True), (4, True)])
+def test_selected_primitive_needs_three_logged_slots(n_slots, selected):
+    """Logs without `accepted` are judged by the parser's rule: >= 3 recovered slots."""
+    values = ("patch", "close_up", "high", "condition_assessment")
+    plan = {s: v if i < n_slots else None for i, (s, v) in enumerate(zip(
+        ("primitive", "view", "priority", "task_type"), values, strict=True))}  # fmt: skip
+    got = metrics.selected_primitive({"predicted_primitive": "patch", "plan": plan})
+    assert got == ("patch" if selected else None)
