@@ -1,4 +1,7 @@
 import copy
+import os
+import subprocess
+import sys
 
 import pytest
 import yaml
@@ -46,9 +49,28 @@ def test_planner_base_is_a_model_folder(config, tmp_path):
     validate_config(config)
 
 
+def _reversed_keys(value):
+    if isinstance(value, dict):
+        return {k: _reversed_keys(value[k]) for k in reversed(list(value))}
+    return value
+
+
 def test_config_hash_is_stable(config):
+    # Key order does not matter (a job gets its config as key-sorted JSON).
+    assert config_hash(_reversed_keys(config)) == config_hash(config)
+    # Nor the process: the stamp is the same under another hash seed.
+    code = (
+        "import yaml; from coralplan.workflow import config_hash; "
+        "print(config_hash(yaml.safe_load(open('config/config.yaml'))))"
+    )
+    env = {**os.environ, "PYTHONHASHSEED": "12345", "PYTHONPATH": str(REPO_ROOT)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=REPO_ROOT, env=env, capture_output=True, text=True
+    )
+    assert out.stdout.strip() == config_hash(config), out.stderr
+    # A pinned value: stamps written by an earlier version stay comparable.
+    assert config_hash({"b": [1, 2.5, None], "a": {"y": "z"}}) == "816fb8885b0c"
     other = copy.deepcopy(config)
-    assert config_hash(config) == config_hash(other)
     other["data"]["split"]["seed"] = 7
     assert config_hash(config) != config_hash(other)
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
 import math
+from fractions import Fraction
 
 import pandas as pd
 import pytest
@@ -67,6 +69,33 @@ def test_mmrv_is_zero_when_both_platforms_order_targets_alike(counts, rnd):
     hw_of = dict(zip(levels, sorted(rnd.sample(range(100), len(levels))), strict=True))
     hw = [hw_of[k] / 100 for k in counts]
     assert PD.mmrv(sim, hw) == 0.0
+
+
+def _mmrv_brute_force(sim_k: list[int], hw_k: list[int], n: int) -> Fraction:
+    """MMRV from its definition, exactly, on per-target success counts out of n: all
+    ordered pairs (i, j), a violation when the strict orders differ, charged
+    |hw_i - hw_j|; the worst charge per target, averaged over targets."""
+    worst = {i: Fraction(0) for i in range(len(sim_k))}
+    for i, j in itertools.product(range(len(sim_k)), repeat=2):
+        if (sim_k[i] > sim_k[j]) is not (hw_k[i] > hw_k[j]):
+            worst[i] = max(worst[i], Fraction(abs(hw_k[i] - hw_k[j]), n))
+    return sum(worst.values(), Fraction(0)) / len(sim_k)
+
+
+@given(
+    st.integers(1, 9).flatmap(
+        lambda n: st.tuples(
+            st.just(n),
+            st.lists(st.tuples(st.integers(0, n), st.integers(0, n)), min_size=1, max_size=6),
+        )
+    )
+)
+def test_mmrv_equals_a_brute_force_of_its_definition(case):
+    # Random rate vectors (ties on either platform included), not only order-preserving ones.
+    n, pairs_k = case
+    sim_k, hw_k = [a for a, _ in pairs_k], [b for _, b in pairs_k]
+    got = PD.mmrv([k / n for k in sim_k], [k / n for k in hw_k])
+    assert got == pytest.approx(float(_mmrv_brute_force(sim_k, hw_k, n)), abs=1e-12)
 
 
 def test_mmrv_needs_one_rate_per_target_on_both_platforms():

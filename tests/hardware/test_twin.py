@@ -67,7 +67,13 @@ def test_twin_log_is_readable_and_merges(config, tmp_path):
     # The twin flies the simulator's mission runner; its outcome reaches the merged log,
     # and the navigation columns are filled from the synced mocap pose.
     assert meta["termination"] in ("completed", "timeout") and meta["segments"]
-    assert meta["thruster_saturation"]["ticks"] >= 0
+    saturation = meta["thruster_saturation"]
+    assert saturation == log.episode["thruster_saturation"]  # the twin's count, unchanged
+    # A saturated control tick has at least one saturated thruster, and a thruster
+    # saturates at most once per tick; the fraction is of the mission's ticks.
+    per, ticks = saturation["per_thruster"], saturation["ticks"]
+    assert max(per) <= ticks <= sum(per)
+    assert 0.0 <= saturation["fraction"] <= 1.0 and (ticks == 0) == (saturation["fraction"] == 0)
     ok = table["valid"]
     assert np.isfinite(table.loc[ok, ["nav_x", "nav_y", "nav_z", "nav_yaw_deg"]]).all().all()
 

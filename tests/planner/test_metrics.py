@@ -88,25 +88,29 @@ def test_seed_aggregation_averages_shuffles_within_seed_first():
 
 
 def test_rounding_happens_after_aggregation():
-    # 0.6665 and 0.6675 round to 66.7 and 66.8 (one decimal); the mean of the
-    # unrounded values (66.70) differs from the mean of rounded ones (66.75 -> 66.8).
+    # Prim of three seeds, in percent: 66.649, 66.649, 66.660.
+    # Unrounded: mean 199.958 / 3 = 66.6527 -> "66.7"; deviations -0.00367, -0.00367,
+    # +0.00733 give SD sqrt(8.07e-5 / 2) = 0.00635 -> "0.0". Rounded first to 0.1 pp
+    # (66.6, 66.6, 66.7): mean 66.633 -> "66.6" and SD 0.0577 -> "0.1". The two orders
+    # print differently, so the cell says which one ran.
     scores = pd.DataFrame(
         {
-            "family": ["full", "full"],
-            "split": ["test", "test"],
-            "seed": [42, 43],
-            "n": [10, 10],
-            "prim": [0.66649, 0.66751],
-            "exact": [0.5, 0.5],
-            "plan_f1": [0.4, 0.4],
-            "plan_f1_micro": [0.5, 0.5],
+            "family": ["full"] * 3,
+            "split": ["test"] * 3,
+            "seed": [42, 43, 44],
+            "n": [10] * 3,
+            "prim": [0.66649, 0.66649, 0.66660],
+            "exact": [0.5] * 3,
+            "plan_f1": [0.4] * 3,
+            "plan_f1_micro": [0.5] * 3,
         }
     )
     agg = aggregate(scores)
-    assert agg.loc[0, "prim_mean"] == pytest.approx(66.7)
-    table = planning_table(agg, {"test": 10}, [42, 43])
+    assert agg.loc[0, "prim_mean"] == pytest.approx(66.65267, abs=1e-5)
+    assert agg.loc[0, "prim_sd"] == pytest.approx(0.0063509, abs=1e-6)
+    table = planning_table(agg, {"test": 10}, [42, 43, 44])
     row = [r for r in table.rows if hasattr(r, "cells")][0]
-    assert row.cells[:3] == ["CoralPlan", "Synth", "66.7 ± 0.1"]
+    assert row.cells[:3] == ["CoralPlan", "Synth", "66.7 ± 0.0"]
 
 
 def test_table_layout_unreported_cells():

@@ -179,9 +179,13 @@ def test_catch_all_counts_and_logs_what_it_caught(monkeypatch, caplog):
     monkeypatch.setattr(parser, "_parse", broken)
     with caplog.at_level(logging.WARNING, logger=parser.__name__):
         plan = parse_plan(json.dumps(FULL))
-    assert (plan.n_fields, plan.accepted, plan.method) == (0, False, "none")
-    assert parser.CAUGHT == {"TypeError": 1}
-    assert "list-valued field" in caplog.text
+    assert plan == parser.ParsedPlan(None, None, None, None, 0, False, False, "none")
+    assert plan.executable is False
+    parse_plan("again")
+    assert parser.CAUGHT == {"TypeError": 2}
+    assert [r.getMessage() for r in caplog.records][0] == (
+        "parse_plan: _parse raised TypeError('list-valued field'); the text counts as an empty plan"
+    )
     parser.CAUGHT.clear()  # expected here; the autouse check guards every other test
 
 
@@ -308,3 +312,29 @@ def test_fuzz_written_plans_are_recovered(case):
     assert plan.n_fields == n
     assert plan.accepted == (n >= 3)
     assert plan.executable == (n >= 3 and expected["primitive"] in vocab.SUPPORTED_PRIMITIVES)
+
+
+def test_regex_takes_the_first_known_value_of_a_slot():
+    # An unknown value does not stop the search; a later known one does not override.
+    text = "primitive: spiral\nprimitive: orbit\nprimitive: survey\nview: wide, priority: low"
+    plan = parse_plan(text)
+    assert plan.method == "regex" and plan.primitive == "orbit"
+    assert (plan.view, plan.priority, plan.n_fields) == ("wide", "low", 3)
+
+
+def test_a_non_string_is_parsed_as_its_text():
+    # str() of a dict is no JSON (single quotes) but the per-field expressions read it.
+    plan = parse_plan(dict(FULL))
+    assert plan.method == "regex" and plan.slots() == FULL
+
+
+def test_plan_serialisation_and_helpers():
+    assert plan_to_json(FULL) == (
+        '{"primitive": "orbit", "view": "oblique", "priority": "high", '
+        '"task_type": "reconstruction"}'
+    )
+    plans = parser.parse_many([plan_to_json(FULL), "nothing"])
+    assert [p.accepted for p in plans] == [True, False]
+    assert plans[0].as_dict() == {
+        **FULL, "n_fields": 4, "accepted": True, "executable": True, "method": "bare"
+    }  # fmt: skip

@@ -28,6 +28,7 @@ def _logs(tmp_path):
 
 def test_cached_scores_equal_score_episode_and_tables(tmp_path):
     cfg, paths = _logs(tmp_path)
+    frozen = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in paths}
     eps = [rescore.load_episode(p) for p in paths]
     labelled, unlabelled = rescore.split_labelled(eps)
     assert [e.meta["episode_id"] for e in unlabelled] == ["U1"]
@@ -56,8 +57,9 @@ def test_cached_scores_equal_score_episode_and_tables(tmp_path):
     # Orbit completions can only fall as the sweep threshold rises.
     orb = sweep[sweep["group"] == "Orbit"].sort_values("orbit_min_span_deg")["n_O"]
     assert orb.is_monotonic_decreasing
-    # Logs are read, never rewritten.
-    assert all(isinstance(io.read_parquet(p), pd.DataFrame) for p in paths)
+    # Logs are read, never rewritten: same bytes, same modification time, no new file.
+    assert {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in paths} == frozen
+    assert sorted(tmp_path.iterdir()) == sorted(paths)
 
 
 def test_reference_table_says_executor_only():
