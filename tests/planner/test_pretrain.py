@@ -45,13 +45,19 @@ def test_corpus_is_deterministic_and_its_own(corpus, tmp_path):
     assert frame["doc_id"].str.startswith("pre-").all()  # no CoralVLM record id
     for image in frame.loc[frame["kind"] == "caption", "image"]:
         assert (root / image).is_file()
-    again = P.text_corpus(CFG)
-    assert list(again["text"]) == list(frame.loc[frame["kind"] == "text", "text"])
-    # None of the CoralVLM instruction templates appears in the pretraining text.
-    cores = [c.split("{")[0].strip().lower() for c in grammar._EXPLICIT["orbit"]]
-    cores += [c.split("{")[0].strip().lower() for c in grammar._IMPLICIT["orbit"]]
+    # A second, independent build: the same table and the same image bytes.
+    P.write_corpus(CFG, tmp_path)
+    assert (tmp_path / "corpus.parquet").read_bytes() == (root / "corpus.parquet").read_bytes()
+    images = sorted(p.relative_to(root) for p in root.rglob("*.png"))
+    assert len(images) == CFG["images"]
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*.png")) == images
+    for rel in images:
+        assert (tmp_path / rel).read_bytes() == (root / rel).read_bytes(), rel
+    # None of the CoralVLM instruction templates (any primitive) appears in the text.
+    templates = [t for ts in (*grammar._EXPLICIT.values(), *grammar._IMPLICIT.values()) for t in ts]
+    cores = {c.split("{")[0].strip().lower() for c in templates}
     text = " ".join(frame["text"]).lower()
-    assert not [c for c in cores if len(c) > 12 and c in text]
+    assert [c for c in cores if len(c) > 12] and not [c for c in cores if len(c) > 12 and c in text]
 
 
 def test_captions_say_what_is_rendered(corpus):
@@ -98,8 +104,9 @@ def test_pretraining_trains_every_weight_and_lowers_the_loss(corpus, tmp_path):
         name: not torch.equal(p, dict(random.named_parameters())[name])
         for name, p in pretrained.named_parameters()
     }
-    assert any(moved[n] for n in moved if "visual" in n), "the vision tower was not trained"
-    assert any(moved[n] for n in moved if "language_model" in n)
+    # Every weight tensor of both towers (and the head) moved away from the initialisation.
+    assert [n for n in moved if "visual" in n] and [n for n in moved if "language_model" in n]
+    assert [n for n, m in moved.items() if not m] == [], "pretraining left these untrained"
     # random_init_like reproduces the initialisation the build started from.
     M.build_tiny_base(list(frame["text"]), SIZES, tmp_path / "random")
     untrained, _ = M.load_base(tmp_path / "random")
