@@ -328,3 +328,102 @@ def test_selected_primitive_needs_three_logged_slots(n_slots, selected):
         ("primitive", "view", "priority", "task_type"), values, strict=True))}  # fmt: skip
     got = metrics.selected_primitive({"predicted_primitive": "patch", "plan": plan})
     assert got == ("patch" if selected else None)
+
+
+# ---------------------------------------------------------------- edge cases (mutation testing)
+
+
+def test_criteria_from_config_reads_every_key():
+    cfg = {
+        "iou_threshold": 0.6,
+        "keeping_threshold": 0.7,
+        "orbit_min_span_deg": 120.0,
+        "patch_standoff_m": 0.4,
+        "main_setting": "Mild",
+        "settings": {
+            "Main": {
+                "patch_min_fraction": 0.8,
+                "patch_tolerance_m": 0.05,
+                "survey_min_span_m": 3.5,
+            },
+            "Mild": {
+                "patch_min_fraction": 0.85,
+                "patch_tolerance_m": 0.04,
+                "survey_min_span_m": 3.6,
+            },
+        },
+    }
+    assert metrics.Criteria.from_config(cfg) == metrics.Criteria(
+        "Mild", 0.6, 0.7, 120.0, 0.4, 0.04, 0.85, 3.6
+    )
+    with pytest.raises(KeyError, match=r"'Nope' is not in config scoring.settings \(Main, Mild\)"):
+        metrics.Criteria.from_config(cfg, "Nope")
+
+
+def test_measures_of_no_frames_and_of_missing_values():
+    assert metrics.orbit_span_deg([]) == 0.0 and metrics.survey_span_m([np.nan]) == 0.0
+    assert metrics.patch_hold_fraction([], 0.3, 0.05) == 0.0
+    # Missing values (None from an object column) are not a number: never held or kept.
+    assert metrics.target_keeping([0.5, None]) == 0.5
+    assert metrics.patch_hold_fraction([0.25, None], 0.25, 0.125) == 0.5
+    assert metrics.orbit_span_deg([None, 0.0, 150.0]) == 150.0
+    assert metrics.survey_span_m([0.0, None, 2.0]) == 2.0
+    frames = _frames(3, [True] * 3)
+    assert metrics.coverage("top_view", frames, MAIN)[0] is False
+    assert metrics.coverage(None, frames, MAIN)[0] is False
+    assert np.isnan(metrics.coverage(None, frames, MAIN)[1])
+
+
+def test_score_episode_row():
+    frames = _frames(10, [True] * 8 + [False] * 2, distance=0.3, valid=[True] * 9 + [False])
+    out = metrics.score_episode(frames, _episode("patch", "patch"), MAIN)
+    assert out == {
+        "episode_id": "e", "setting": "Main", "reference_primitive": "patch",
+        "predicted_primitive": "patch", "executed_primitive": "patch", "executable": True,
+        "K": 8 / 9, "keeping_pass": True, "coverage_measure": 1.0, "coverage_pass": True,
+        "S": 1, "O": 1, "J": 1, "n_frames": 10, "n_scored": 9,
+    }  # fmt: skip
+    # A non-executable episode has no executed primitive, whatever its log names.
+    stray = metrics.score_episode(frames, _episode("patch", "patch", executable=False), MAIN)
+    assert stray["executed_primitive"] is None and np.isnan(stray["coverage_measure"])
+    assert (stray["executable"], stray["O"]) == (False, 0)
+    # No evaluated frame: K = 0.
+    none = _frames(4, [True] * 4, valid=[False] * 4)
+    assert metrics.score_episode(none, _episode("patch", "patch"), MAIN)["K"] == 0.0
+    # The setting's IoU threshold is used: IoU 1/2 frames fail a 0.75 threshold.
+    strict_iou = metrics.Criteria(iou_threshold=0.75)
+    assert metrics.score_episode(_mask_frames([8] * 5), _episode("orbit"), strict_iou)["K"] == 0.0
+
+
+def test_rates_of_empty_groups_are_undefined():
+    assert all(
+        np.isnan(v) for k, v in metrics.rates_from_four_way((0, 0, 0, 0)).items() if k != "n"
+    )
+    rates = metrics.rates_from_four_way((0, 0, 3, 2))
+    assert np.isnan(rates["O_given_S"]) and rates["O"] == 0.6 and rates["S"] == rates["J"] == 0.0
+    empty = pd.DataFrame({"S": [], "O": [], "J": [], "K": []})
+    assert np.isnan(metrics.summarise_outcomes(empty)["mean_K"])
+    one = pd.DataFrame({"S": [1, 0], "O": [1, 1], "J": [1, 0], "K": [0.5, 1.0]})
+    assert metrics.summarise_outcomes(one)["mean_K"] == 0.75
+
+
+@pytest.mark.parametrize("confidence", [0.90, 0.95, 0.99])
+def test_wilson_interval_against_its_formula(confidence):
+    # The Wilson score interval written out: (k + z^2/2) / (n + z^2)
+    # +- z / (n + z^2) * sqrt(k (n - k) / n + z^2 / 4), z the two-sided normal quantile.
+    from statistics import NormalDist
+
+    k, n = 23, 36
+    z = NormalDist().inv_cdf(0.5 + confidence / 2)
+    centre = (k + z * z / 2) / (n + z * z)
+    half = z / (n + z * z) * np.sqrt(k * (n - k) / n + z * z / 4)
+    lo, hi = metrics.wilson_interval(k, n, confidence)
+    assert lo == pytest.approx(centre - half, abs=1e-9) and hi == pytest.approx(
+        centre + half, abs=1e-9
+    )
+
+
+def test_verdict_agreement_needs_equal_lengths():
+    assert metrics.verdict_agreement([1, 0, 1], [1, 1, 1]) == (2, 3)
+    with pytest.raises(ValueError, match="verdict lists differ in length: 3 vs 2"):
+        metrics.verdict_agreement([1, 0, 1], [1, 0])
