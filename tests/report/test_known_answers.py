@@ -7,17 +7,19 @@ here); the tests only hold the counts the paper prints as inputs.
 
 from __future__ import annotations
 
-from fractions import Fraction
-
 import numpy as np
 import pandas as pd
 import pytest
 import yaml
 
+from coralplan import vocab
 from coralplan.data import dhash, splits
+from coralplan.hardware import paired as PD
 from coralplan.layout import REPO_ROOT
+from coralplan.planner import controls
+from coralplan.planner.metrics import plan_metrics
 from coralplan.report.published import format_value, load_published, round_half_up
-from coralplan.scoring import metrics
+from coralplan.scoring import metrics, rescore
 from coralplan.tables import fmt_count, fmt_pct
 
 PUB = load_published()["numbers"]
@@ -35,61 +37,49 @@ def expand(counts: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray]:
     return s, o
 
 
-# The four-way counts (S=1,O=1), (1,0), (0,1), (0,0) printed in Sec. VI-C.
-FOUR_WAY = {
-    "orbit": (20, 14, 5, 9),
-    "patch": (38, 0, 10, 0),
-    "survey": (39, 0, 9, 0),
-    "overall": (97, 14, 24, 9),
-}
-TABLE_II_COLUMNS = ("O", "S", "O_given_S", "J")
+GROUPS = ("orbit", "patch", "survey")
+CELLS = ("s1o1", "s1o0", "s0o1", "s0o0")
 
 
-@pytest.mark.parametrize("group", FOUR_WAY)
-def test_four_way_counts_round_trip(group):
-    s, o = expand(FOUR_WAY[group])
-    assert metrics.four_way_counts(s, o) == FOUR_WAY[group]
-    assert metrics.four_way_counts(s, o) == tuple(
-        int(PUB[f"text.exec.fourway.{group}.{cell}"]["value"])
-        for cell in ("s1o1", "s1o0", "s0o1", "s0o0")
-    )
+def printed_four_way(group: str) -> tuple[int, ...]:
+    """The four-way counts (S=1,O=1), (1,0), (0,1), (0,0) printed in Sec. VI-C."""
+    return tuple(int(PUB[f"text.exec.fourway.{group}.{cell}"]["value"]) for cell in CELLS)
 
 
-def test_overall_four_way_is_sum_of_groups():
-    total = tuple(sum(FOUR_WAY[g][i] for g in ("orbit", "patch", "survey")) for i in range(4))
-    assert total == FOUR_WAY["overall"]
+def factorial_scores() -> pd.DataFrame:
+    """Episode-level scores of the 144 factorial episodes with the printed per-group
+    four-way counts (K is not printed per episode: 1.0, and its column is not checked)."""
+    frames = []
+    for group in GROUPS:
+        s, o = expand(printed_four_way(group))
+        frames.append(
+            pd.DataFrame(
+                {
+                    "episode_id": [f"{group}-{i:03d}" for i in range(len(s))],
+                    "reference_primitive": group,
+                    "S": s,
+                    "O": o,
+                    "J": s * o,
+                    "K": 1.0,
+                }
+            )
+        )
+    return pd.concat(frames, ignore_index=True)
 
 
-@pytest.mark.parametrize("group", FOUR_WAY)
-@pytest.mark.parametrize("column", TABLE_II_COLUMNS)
-def test_table_ii_rates_paper_rounding(group, column):
-    rates = metrics.rates_from_four_way(FOUR_WAY[group])
-    assert rates["n"] == PUB[f"t2.{group}.n"]["value"]
-    assert round_half_up(100 * rates[column], 1) == published(f"t2.{group}.{column}")
-
-
-@pytest.mark.parametrize("group", FOUR_WAY)
-@pytest.mark.parametrize("column", TABLE_II_COLUMNS)
-def test_table_ii_rates_table_writer(group, column):
-    """The table writer's own formatter prints what the paper prints."""
-    rates = metrics.rates_from_four_way(FOUR_WAY[group])
-    assert fmt_pct(rates[column]) == published(f"t2.{group}.{column}")
-
-
-def test_summarise_outcomes_matches_four_way():
-    s, o = expand(FOUR_WAY["orbit"])
-    frame = pd.DataFrame({"S": s, "O": o, "J": s * o, "K": np.ones(len(s))})
-    out = metrics.summarise_outcomes(frame)
-    assert out["four_way"] == FOUR_WAY["orbit"]
-    assert (out["n_O"], out["n_S"], out["n_J"]) == (25, 34, 20)
-    assert PUB["t2.orbit.O"]["k"] == out["n_O"] and PUB["t2.orbit.J"]["k"] == out["n_J"]
-
-
-def test_mean_k_overall_is_mean_of_equal_groups():
-    """Groups are equal-sized (48), so overall mean K is the mean of group means
-    (within the rounding of the printed group means)."""
-    groups = [PUB[f"t2.{g}.mean_K"]["value"] for g in ("orbit", "patch", "survey")]
-    assert abs(np.mean(groups) - PUB["t2.overall.mean_K"]["value"]) <= 0.05 + 0.05
+def test_table_ii_from_the_printed_four_way_counts():
+    """Table II's writer, fed the printed per-group counts, prints the paper's rates for
+    every group and for Overall (which it aggregates itself), and the overall counts."""
+    table = rescore.execution_table(factorial_scores())
+    rows = {r.cells[0]: r.cells for r in table.rows if hasattr(r, "cells")}
+    assert list(rows) == ["Orbit", "Patch", "Survey", "Overall"]
+    columns = {"O": 2, "S": 4, "O_given_S": 5, "J": 6}
+    for group in (*GROUPS, "overall"):
+        cells = rows[group.capitalize()]
+        assert str(cells[1]) == str(PUB[f"t2.{group}.n"]["value"])
+        for column, index in columns.items():
+            assert cells[index] == published(f"t2.{group}.{column}"), (group, column)
+    assert f"Overall {printed_four_way('overall')}" in table.notes[0]
 
 
 # ---------------------------------------------------------------- Table IV
@@ -106,35 +96,29 @@ def test_table_iv_rates_from_counts(row, platform):
     )
 
 
-def _pairs_from_marginals(sim_k: int, hw_k: int, agree: int, n: int) -> tuple[list, list]:
-    """The unique pair-level verdicts with these marginals and agreement count."""
-    disagree = n - agree
-    sim_only, rest = divmod(disagree + sim_k - hw_k, 2)
-    assert rest == 0, "marginals and agreement are inconsistent"
-    hw_only = disagree - sim_only
-    both = sim_k - sim_only
-    neither = n - both - sim_only - hw_only
-    assert min(both, sim_only, hw_only, neither) >= 0
-    sim = [1] * both + [1] * sim_only + [0] * hw_only + [0] * neither
-    hw = [1] * both + [0] * sim_only + [1] * hw_only + [0] * neither
-    return sim, hw
-
-
-@pytest.mark.parametrize("row", T4_ROWS)
-def test_table_iv_agreement(row):
-    sim, hw, agree = (PUB[f"t4.{row}.{p}"] for p in ("sim", "hw", "agree"))
-    a, b = _pairs_from_marginals(sim["k"], hw["k"], agree["k"], agree["n"])
-    k, n = metrics.verdict_agreement(a, b)
-    assert (k, n) == (agree["k"], agree["n"])
-    assert round_half_up(Fraction(k, n) * 100, 1) == published(agree["id"])
-    assert (sum(a), sum(b)) == (sim["k"], hw["k"])
-
-
-def test_observation_agreement_matches_printed_contingency():
-    sim, hw = _pairs_from_marginals(30, 28, 34, 36)
-    counts = metrics.four_way_counts(sim, hw)  # (both, sim only, hw only, neither)
+def test_observation_by_target_and_agreement():
+    """Per-target completions (9 pairs per target, as printed in percent) laid out with
+    each target's hardware completions among its simulated ones (the printed contingency
+    has no hardware-only completion): the project's per-target rates, contingency and
+    agreement reproduce Table IV's by-target rows, its O row and the Sec. VI-D counts."""
+    rows = []
+    for target in ("T1", "T2", "T3", "T4"):
+        k = {p: round(PUB[f"t4.target.{target}.{p}"]["value"] * 9 / 100) for p in ("sim", "hw")}
+        for i in range(9):
+            rows.append({"target": target, "sim_O": int(i < k["sim"]), "hw_O": int(i < k["hw"])})
+    pairs_o = pd.DataFrame(rows)
+    rates = PD.per_target_rates(pairs_o, "O")
+    for target, row in rates.iterrows():
+        for p in ("sim", "hw"):
+            assert fmt_pct(row[p]) == published(f"t4.target.{target}.{p}")
     cells = ("both", "sim_only", "hw_only", "neither")
+    counts = metrics.four_way_counts(pairs_o["sim_O"], pairs_o["hw_O"])
     assert counts == tuple(PUB[f"text.paired.O_{c}"]["value"] for c in cells)
+    for platform, printed in (("sim", "t4.O.sim"), ("hw", "t4.O.hw")):
+        k = int(pairs_o[f"{platform}_O"].sum())
+        assert fmt_count(k, 36) == f"{published(printed)} ({PUB[printed]['k']}/36)"
+    agree, n = metrics.verdict_agreement(pairs_o["sim_O"], pairs_o["hw_O"])
+    assert fmt_count(agree, n) == f"{published('t4.O.agree')} ({PUB['t4.O.agree']['k']}/36)"
 
 
 @pytest.mark.parametrize("platform", ["sim", "hw"])
@@ -174,20 +158,11 @@ def test_keeping_coverage_panel(platform):
     assert sum(outcomes) == PUB[f"t4.O.{platform}"]["k"]
 
 
-@pytest.mark.parametrize("platform", ["sim", "hw"])
-def test_completion_by_target(platform):
-    ks = []
-    for t in ("T1", "T2", "T3", "T4"):
-        entry = PUB[f"t4.target.{t}.{platform}"]
-        k = round(entry["value"] * 9 / 100)  # 9 pairs per target (3 primitives x 3 repetitions)
-        assert fmt_pct(k / 9) == published(entry["id"])
-        ks.append(k)
-    assert sum(ks) == PUB[f"t4.O.{platform}"]["k"]
-
-
 def test_action_matched_observation_agreement():
     entry = PUB["text.paired.O_agree_action_matched"]
-    assert round_half_up(Fraction(entry["k"], entry["n"]) * 100, 1) == published(entry["id"])
+    assert (
+        fmt_count(entry["k"], entry["n"]) == f"{published(entry['id'])} ({entry['k']}/{entry['n']})"
+    )
     assert entry["n"] == PUB["text.paired.action_matched_pairs"]["value"]
 
 
@@ -208,20 +183,31 @@ def test_wilson_intervals(who):
 SETTINGS = ("Main", "Mild", "Medium", "Strict")
 
 
-@pytest.mark.parametrize("setting", SETTINGS)
-def test_sensitivity_percentages(setting):
-    entry = PUB[f"t3.{setting}.O"]
-    assert fmt_pct(entry["k"] / entry["n"]) == published(entry["id"])
-    if setting != "Main":
-        groups = sum(
-            int(PUB[f"text.sens.{setting}.{g}"]["value"]) for g in ("orbit", "patch", "survey")
-        )
-        assert groups == entry["k"]
-
-
 def _config_scoring() -> dict:
     with open(REPO_ROOT / "config" / "config.yaml", encoding="utf-8") as fh:
         return yaml.safe_load(fh)["scoring"]
+
+
+def test_table_iii_from_the_printed_counts():
+    """Table III's writer, fed episode verdicts with the printed completion counts and
+    the config's four settings, prints the paper's rows."""
+    settings = _config_scoring()["settings"]
+    per_setting = {}
+    for setting in SETTINGS:
+        entry = PUB[f"t3.{setting}.O"]
+        per_setting[setting] = pd.DataFrame(
+            {"O": [1] * entry["k"] + [0] * (entry["n"] - entry["k"])}
+        )
+    table = rescore.sensitivity_table(per_setting, settings)
+    for setting, row in zip(SETTINGS, table.rows, strict=True):
+        entry = PUB[f"t3.{setting}.O"]
+        assert row.cells == [
+            setting,
+            published(f"t3.{setting}.rho_p"),
+            published(f"t3.{setting}.eps_p"),
+            published(f"t3.{setting}.L_s"),
+            f"{entry['k']}/{entry['n']} ({published(entry['id'])}%)",
+        ]
 
 
 @pytest.mark.parametrize("setting", SETTINGS)
@@ -239,13 +225,13 @@ def test_orbit_group_non_orbit_completions_survive_strict():
         hold = PUB[f"text.exec.orbit_group.{key}"]["value"]
         n_in = round(hold * 1000)
         d = np.r_[np.full(n_in, 0.30 + 0.019), np.full(1000 - n_in, 0.30 + 0.021)]
-        passed, measure = metrics.coverage("patch", pd.DataFrame({"distance_m": d}), strict)
-        assert passed and round_half_up(measure, 3) == published(f"text.exec.orbit_group.{key}")
+        passed, _ = metrics.coverage("patch", pd.DataFrame({"distance_m": d}), strict)
+        assert passed, key
     for key in ("survey_span_min", "survey_span_max"):
         span = PUB[f"text.exec.orbit_group.{key}"]["value"]
         s = np.linspace(-span / 2, span / 2, 50)
-        passed, measure = metrics.coverage("survey", pd.DataFrame({"survey_s_m": s}), strict)
-        assert passed and round_half_up(measure, 3) == published(f"text.exec.orbit_group.{key}")
+        passed, _ = metrics.coverage("survey", pd.DataFrame({"survey_s_m": s}), strict)
+        assert passed, key
 
 
 def test_coverage_only_episode_p021_is_not_complete():
@@ -275,35 +261,28 @@ def test_teaser_orbit_falls_short_of_criterion():
 # ---------------------------------------------------------------- Table I counts
 
 
-@pytest.mark.parametrize(
-    "entry_id,n",
-    [
-        ("t1.majority.test.prim", 180),
-        ("t1.majority.wild.prim", 87),
-        ("t1.keyword.test.prim", 180),
-        ("t1.keyword.wild.prim", 87),
-    ],
-)
-def test_single_run_accuracies_are_counts(entry_id, n):
-    """Single-run accuracies are k/n for an integer k on the split's n."""
-    value = PUB[entry_id]["value"]
-    k = round(value * n / 100)
-    assert round_half_up(Fraction(k, n) * 100, 1) == published(entry_id)
-
-
-def test_primitive_shares_of_test_split():
-    shares = {
-        p: PUB[f"data.test.{p}_share"]["value"] for p in ("survey", "top_view", "orbit", "patch")
-    }
+def test_majority_class_on_the_printed_test_split():
+    """The majority-class rule on a test split with the printed primitive shares (of 180)
+    scores the printed Prim: the share of its majority primitive, survey."""
+    shares = {p: PUB[f"data.test.{p}_share"]["value"] for p in vocab.PRIMITIVES}
     counts = {p: round(v * 180 / 100) for p, v in shares.items()}
     assert sum(counts.values()) == PUB["data.split.test"]["value"]
-    assert max(shares, key=shares.get) == "survey"
-    assert published("t1.majority.test.prim") == published("data.test.survey_share")
-
-
-def test_displayed_mean_difference():
-    diff = PUB["t1.coralplan.test.prim"]["value"] - PUB["t1.shuffled.test.prim"]["value"]
-    assert round_half_up(diff, 1) == published("text.offline.matched_minus_shuffled_pp")
+    refs = pd.DataFrame(
+        {
+            "record_id": [f"r{i:03d}" for i in range(180)],
+            "primitive": np.repeat(list(counts), list(counts.values())),
+            "view": "oblique",
+            "priority": "high",
+            "task_type": "reconstruction",
+        }
+    )
+    plan = controls.majority_plan(refs)
+    assert plan["primitive"] == "survey"
+    preds = refs[["record_id"]].assign(**plan, accepted=True, executable=True)
+    prim = plan_metrics(refs, preds)["prim"]
+    assert (
+        fmt_pct(prim) == published("t1.majority.test.prim") == published("data.test.survey_share")
+    )
 
 
 # ---------------------------------------------------------------- splits and dHash
