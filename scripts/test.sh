@@ -26,7 +26,22 @@ bash scripts/run_subset.sh "$subset"
 echo "== unit tests"
 CORALPLAN_FINISHED_SUBSET="$subset" "$bin/pytest" -q
 
-if [ "${CORALPLAN_SKIP_CLUSTER:-0}" != 1 ] && [ -x scripts/slurm/ci_cluster_test.sh ]; then
+# The determinism tests once more under a random hash seed (printed, to rerun it).
+seed=$(((RANDOM << 15 | RANDOM) + 1))
+echo "== determinism tests, PYTHONHASHSEED=$seed"
+PYTHONHASHSEED=$seed "$bin/pytest" -q -k "determinis or identical"
+
+# The real-SLURM check never skips silently; on CI (CI=true) a skip fails the
+# command unless CORALPLAN_SKIP_CLUSTER=1 disables the check explicitly.
+if [ "${CORALPLAN_SKIP_CLUSTER:-0}" = 1 ]; then
+  echo "== SKIPPED: the CI subset through a real SLURM (CORALPLAN_SKIP_CLUSTER=1)"
+elif [ -x scripts/slurm/ci_cluster_test.sh ]; then
   echo "== the CI subset through a real SLURM on loopback"
   bash scripts/slurm/ci_cluster_test.sh
+elif [ "${CI:-}" = true ]; then
+  echo "error: scripts/slurm/ci_cluster_test.sh is not executable: the real-SLURM check" \
+    "would be skipped on CI (set CORALPLAN_SKIP_CLUSTER=1 to skip it on purpose)" >&2
+  exit 1
+else
+  echo "== SKIPPED: the CI subset through a real SLURM (scripts/slurm/ci_cluster_test.sh not executable)"
 fi

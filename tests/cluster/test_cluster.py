@@ -2,14 +2,13 @@
 
 The real run (`scripts/slurm/ci_cluster_test.sh`: Debian SLURM + munge on
 loopback, the CI subset through `snakemake --executor slurm`, byte-identical
-tables) needs root, apt and a few minutes, so it runs only with
-CORALPLAN_CLUSTER_TEST=1. The other tests check the static parts everywhere.
+tables) is a step of `scripts/test.sh`, not a test here; these tests check the
+static parts everywhere.
 """
 
 from __future__ import annotations
 
 import importlib.util
-import os
 import re
 import subprocess
 import sys
@@ -278,21 +277,3 @@ def test_slurm_conf_binds_loopback_only():
         "NodeAddr=127.0.0.1",
     ):
         assert line in start, line
-
-
-@pytest.mark.skipif(
-    os.environ.get("CORALPLAN_CLUSTER_TEST") != "1",
-    reason="set CORALPLAN_CLUSTER_TEST=1 to install SLURM (root, apt) and run the CI subset through it",
-)
-def test_ci_subset_through_real_slurm():
-    proc = subprocess.run(
-        ["bash", str(SLURM_DIR / "ci_cluster_test.sh")],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=int(os.environ.get("CORALPLAN_CLUSTER_TIMEOUT", "1800")) + 600,
-    )
-    sys.stdout.write(proc.stdout)
-    sys.stderr.write(proc.stderr)
-    assert proc.returncode == 0, proc.stderr[-4000:]
-    assert "cluster-test: PASS" in proc.stdout
