@@ -212,3 +212,122 @@ def test_tables_are_labelled_emulated_and_count_correctly():
     assert agree["Pearson r, per-target O rate"] == "1.000"  # (1, .5) vs (.5, 0)
     assert agree["MMRV, per-target O rate"] == "0.000"
     assert agree["O verdicts agree"] == "50.0 (2/4)"
+
+
+# A mixed set of six pairs on three targets: every Table IV and agreement cell below is
+# derived by hand in the comments (rates k/6; Wilson by its formula, z = 1.96).
+SPEC = [
+    # target, sim (K, C, S, O), hw (K, C, S, O), sim (predicted, executed), hw (...), hw executable
+    ("T1", (1, 1, 1, 1), (1, 1, 1, 1), ("orbit", "orbit"), ("orbit", "orbit"), True),
+    ("T1", (1, 1, 0, 1), (1, 1, 0, 1), ("patch", "patch"), ("patch", "patch"), True),
+    ("T2", (1, 1, 1, 1), (0, 1, 1, 0), ("survey", "survey"), ("survey", "survey"), True),
+    ("T2", (0, 1, 1, 0), (1, 1, 1, 1), ("orbit", "orbit"), ("orbit", "orbit"), True),
+    ("T3", (1, 1, 1, 1), (1, 1, 0, 1), ("patch", "patch"), ("survey", "patch"), True),
+    ("T3", (1, 1, 1, 1), (0, 0, 0, 0), ("orbit", "orbit"), ("top_view", None), False),
+]
+
+
+def _mixed_scores():
+    rows = []
+    for i, (target, sim, hw, sim_p, hw_p, hw_x) in enumerate(SPEC):
+        row = {"pair_id": f"P{i + 1:03d}", "target": target, "hw_platform": "hardware_emulated"}
+        for side, (k, c, s, o), (pred, executed), x in (
+            ("sim", sim, sim_p, True),
+            ("hw", hw, hw_p, hw_x),
+        ):
+            row.update(
+                {
+                    f"{side}_keeping_pass": bool(k),
+                    f"{side}_coverage_pass": bool(c),
+                    f"{side}_S": s,
+                    f"{side}_O": o,
+                    f"{side}_J": s * o,
+                    f"{side}_predicted_primitive": pred,
+                    f"{side}_executed_primitive": executed,
+                    f"{side}_executable": x,
+                }
+            )
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def test_paired_table_every_cell():
+    table = PD.paired_table(_mixed_scores(), "HW")
+    assert table.columns == ["Outcome", "Simulation", "HW", "Agreement"]
+    assert table.caption.startswith("Selection and observation outcomes in 6 matched")
+    assert "hardware column: HW." in table.caption
+    cells = [r.cells if hasattr(r, "cells") else r.title for r in table.rows]
+    assert cells == [
+        # K: sim 1,1,1,0,1,1; hw 1,1,0,1,1,0; equal in pairs 1, 2, 5
+        ["Target keeping", "83.3 (5/6)", "66.7 (4/6)", "50.0 (3/6)"],
+        ["Coverage pass", "100.0 (6/6)", "83.3 (5/6)", "83.3 (5/6)"],
+        # S: sim 1,0,1,1,1,1; hw 1,0,1,1,0,0
+        ["Selection (S)", "83.3 (5/6)", "50.0 (3/6)", "66.7 (4/6)"],
+        ["Observation (O)", "83.3 (5/6)", "66.7 (4/6)", "50.0 (3/6)"],
+        # J = S * O: sim 1,0,1,0,1,1; hw 1,0,0,1,0,0
+        ["Joint (J)", "66.7 (4/6)", "33.3 (2/6)", "33.3 (2/6)"],
+        "Selection-observation decomposition (counts)",
+        ["Selection", "Observation", "Simulation", "HW"],
+        ["Matched", "Complete", "4", "2"],
+        ["Matched", "Incomplete", "1", "1"],
+        ["Mismatched", "Complete", "1", "2"],
+        ["Mismatched", "Incomplete", "0", "1"],
+        "Observation completion by target (sim / hardware)",
+        ["Target 1", "100.0 (2/2)", "100.0 (2/2)", "100.0 (2/2)"],
+        ["Target 2", "50.0 (1/2)", "50.0 (1/2)", "0.0 (0/2)"],
+        ["Target 3", "100.0 (2/2)", "50.0 (1/2)", "50.0 (1/2)"],
+        "95% Wilson intervals (scipy binomtest, method='wilson')",
+        # 5/6: (5 + 1.92) / 9.84 -+ 0.199 * sqrt(5/6 + 0.96) = 0.703 -+ 0.267
+        ["Observation (O), 95% CI", "[43.6, 97.0]", "[30.0, 90.3]", ""],
+        ["Joint (J), 95% CI", "[30.0, 90.3]", "[9.7, 70.0]", ""],
+    ]
+    bold = {r.cells[0]: r.bold for r in table.rows if hasattr(r, "cells")}
+    assert bold["Joint (J)"] == (0, 1, 2) and bold["Observation (O)"] == ()
+
+
+def test_agreement_table_every_cell():
+    table = PD.agreement_table(_mixed_scores(), "HW")
+    assert table.caption == "Simulation versus HW agreement over 6 pairs."
+    assert table.columns == ["Measure", "Value", "Detail"]
+    assert table.notes == (
+        PD.MMRV_TIES,
+        "Correlations and MMRV use per-target rates (one value per target).",
+    )
+    assert [r.cells for r in table.rows] == [
+        # predicted differ in P005 (patch / survey) and P006 (orbit / top_view)
+        ["Predicted primitive identical", "66.7 (4/6)", ""],
+        ["Executed primitive identical", "83.3 (5/6)", "sim / hw orbit / none: 1"],
+        # P005's hardware side executed patch for a survey prediction
+        ["Execution follows prediction (both sides)", "83.3 (5/6)", ""],
+        ["O verdicts agree", "50.0 (3/6)", "both 3, sim only 2, hw only 1, neither 0"],
+        ["O verdicts agree, action-matched pairs", "60.0 (3/5)", ""],
+        # O: p_o = 1/2, p_e = 5/6 * 4/6 + 1/6 * 2/6 = 11/18, kappa = (1/2 - 11/18) / (7/18)
+        ["Cohen's kappa, O verdicts", "-0.286", "n = 6 pairs"],
+        # J: p_o = 1/3, p_e = 4/6 * 2/6 + 2/6 * 4/6 = 4/9, kappa = (1/3 - 4/9) / (5/9)
+        ["Cohen's kappa, J verdicts", "-0.200", "n = 6 pairs"],
+        # per-target O: sim (1, 1/2, 1), hw (1, 1/2, 1/2); deviations (1, -2, 1)/6 and
+        # (2, -1, -1)/6 give r = 3/6; the ranks give the same; MMRV: T1 against T3 is
+        # charged 1/2 (sim ties, hw 1 > 1/2), T3 against T2 0 (hw tie): (1/2 + 0 + 0) / 3
+        ["Pearson r, per-target O rate", "0.500", "3 targets"],
+        ["Spearman rho, per-target O rate", "0.500", "3 targets"],
+        ["MMRV, per-target O rate", "0.167", "3 targets, ties: see note"],
+        # per-target J: sim (1/2, 1/2, 1), hw (1/2, 1/2, 0): opposite orders, every
+        # target charged 1/2
+        ["Pearson r, per-target J rate", "-1.000", "3 targets"],
+        ["Spearman rho, per-target J rate", "-1.000", "3 targets"],
+        ["MMRV, per-target J rate", "0.500", "3 targets, ties: see note"],
+    ]
+
+
+def test_keeping_coverage_csv(tmp_path):
+    # (K, C) sim: 5 x (1, 1) and P004 (0, 1); hw: 4 x (1, 1), P003 (0, 1), P006 (0, 0)
+    PD.write_kc_csv(tmp_path / "kc.csv", _mixed_scores(), "HW", {"config_hash": "abc"})
+    lines = (tmp_path / "kc.csv").read_text().splitlines()
+    body = lines[lines.index("cell,K_pass,C_pass,meaning,simulation,hardware,hardware_label") :]
+    assert body[1:] == [
+        "both_pass,True,True,Observation complete,5,4,HW",
+        "keeping_only,True,False,Insufficient coverage,0,0,HW",
+        "coverage_only,False,True,Target-keeping failure,1,1,HW",
+        "neither,False,False,Both criteria fail,0,1,HW",
+    ]
+    assert lines[: lines.index(body[0])] == ["# config_hash: abc", "# hardware_label: HW"]
