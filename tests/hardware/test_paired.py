@@ -331,3 +331,38 @@ def test_keeping_coverage_csv(tmp_path):
         "neither,False,False,Both criteria fail,0,1,HW",
     ]
     assert lines[: lines.index(body[0])] == ["# config_hash: abc", "# hardware_label: HW"]
+
+
+def test_score_pairs_scores_both_sides_of_each_pair(tmp_path):
+    """score_pairs links the manifest's pairs to their logs and scores each side with
+    score_episode: here every hardware log keeps the target in 15 of 20 frames (K = 0.75
+    < 0.8), every simulated one in 16 (K = 0.8, kept)."""
+    from coralplan import io
+    from tests.sim.synthlogs import synthetic_log
+
+    m = pairs.design_manifest(_config(1))
+    paths = {"hw": [], "sim": []}
+    for side, kept in (("hw", 15), ("sim", 16)):
+        for eid, meta in _meta(m, side).items():
+            path = synthetic_log(tmp_path / f"{eid}.parquet", eid, "patch", "patch", kept=kept)
+            table = io.read_parquet(path)
+            episode = io.read_parquet_metadata(path)["episode"]
+            io.write_parquet(
+                path, table, metadata={"episode": {**episode, **meta, "episode_id": eid}}
+            )
+            paths[side].append(path)
+    scores = PD.score_pairs(m, paths["hw"], paths["sim"], metrics_main())
+    assert list(scores["pair_id"]) == list(m["pair_id"])
+    assert (scores["sim_K"] == 0.8).all() and (scores["hw_K"] == 0.75).all()
+    assert scores["sim_keeping_pass"].all() and not scores["hw_keeping_pass"].any()
+    assert (scores["sim_n_frames"] == 20).all() and (scores["hw_n_scored"] == 20).all()
+    assert set(scores["hw_platform"]) == {"hardware_emulated"}
+    with pytest.raises(ValueError, match="not an episode log"):
+        io.write_parquet(tmp_path / "bare.parquet", pd.DataFrame({"a": [1]}))
+        PD.load_episode(tmp_path / "bare.parquet")
+
+
+def metrics_main():
+    from coralplan.scoring.metrics import Criteria
+
+    return Criteria()
