@@ -21,7 +21,7 @@ children=${MUTATION_CHILDREN:-1}
 
 declare -A TESTS=(
   [coralplan/scoring/metrics.py]="tests/scoring/test_metrics.py tests/report/test_known_answers.py"
-  [coralplan/scoring/rescore.py]="tests/scoring/test_rescore.py tests/scoring/test_margins.py"
+  [coralplan/scoring/rescore.py]="tests/scoring/test_rescore.py tests/scoring/test_margins.py tests/scoring/test_metrics.py tests/report/test_known_answers.py"
   [coralplan/hardware/paired.py]="tests/hardware/test_paired.py tests/report/test_known_answers.py"
   [coralplan/planner/parser.py]="tests/planner/test_parser.py"
   [coralplan/planner/metrics.py]="tests/planner/test_metrics.py tests/planner/test_scores.py"

@@ -56,6 +56,44 @@ def test_hand_computed_case():
     # micro over 16 pooled decisions: 12 predicted (c rejected), 11 right (b's primitive
     # is wrong) -> P = 11/12, R = 11/16, F1 = 2 * 11 / (12 + 16)
     assert m["plan_f1_micro"] == pytest.approx(22 / 28)
+    # accepted 3/4, executable as accepted here; per-slot accuracy: primitive a, d;
+    # view a, b, d; priority a, b, d; task a, b, d (c is rejected: wrong everywhere)
+    assert (m["accepted"], m["executable"]) == (0.75, 0.75)
+    assert [m[f"acc_{s}"] for s in ("primitive", "view", "priority", "task_type")] == [
+        0.5,
+        0.75,
+        0.75,
+        0.75,
+    ]
+
+
+def test_an_accepted_plan_with_a_missing_slot_misses_that_slot_only():
+    # b is accepted with three slots: its missing task_type is a miss, never a label.
+    p = pred(
+        [
+            ("a", "orbit", "oblique", "high", "reconstruction"),
+            ("b", "orbit", "oblique", "low", None),
+            ("c", "survey", "wide", "low", "area_mapping"),
+            ("d", "patch", "close_up", "high", "condition_assessment"),
+        ]
+    )
+    m = plan_metrics(REF, p)
+    assert m["acc_task_type"] == 0.75 and m["exact"] == 0.75
+    # task: truth r r am ca / pred r - am ca -> r P=1 R=1/2 F=2/3; am 1; ca 1
+    assert m["f1_task_type"] == pytest.approx((2 / 3 + 1 + 1) / 3)
+
+
+def test_alignment_errors_name_the_records():
+    p = pred([(r, "orbit", "oblique", "high", "reconstruction") for r in "abcd"])
+    many = pd.concat([REF] + [REF.assign(record_id=f"x{i}") for i in range(6)])
+    with pytest.raises(KeyError, match=r"\['x0', 'x1', 'x2', 'x3', 'x4'\] \(6 missing\)"):
+        plan_metrics(many, p)
+    dup = pd.concat([p, p.iloc[[1, 2]]])
+    with pytest.raises(ValueError, match=r"duplicate predictions for \['b', 'c'\]"):
+        plan_metrics(REF, dup)
+    # At most five of them are named.
+    with pytest.raises(ValueError, match=r"for \['a', 'b', 'c', 'd', 'a'\]"):
+        plan_metrics(REF, pd.concat([p, p, p]))
 
 
 def test_predicted_only_class_counts_in_macro_average():
