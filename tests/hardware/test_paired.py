@@ -6,6 +6,7 @@ import itertools
 import math
 from fractions import Fraction
 
+import numpy as np
 import pandas as pd
 import pytest
 from hypothesis import given
@@ -366,3 +367,69 @@ def metrics_main():
     from coralplan.scoring.metrics import Criteria
 
     return Criteria()
+
+
+def _edge_scores():
+    """Pair 1: nothing predicted or executed on either side (both non-executable); pair 2:
+    orbit / patch; pair 3: survey / patch, where hardware predicted orbit (executable)."""
+    s = _scores([1, 0, 1], [0, 0, 1], ["T2", "T1", "T1"])
+    s["sim_predicted_primitive"] = [None, "orbit", "survey"]
+    s["sim_executed_primitive"] = [None, "orbit", "survey"]
+    s["hw_predicted_primitive"] = [None, "patch", "orbit"]
+    s["hw_executed_primitive"] = [None, "patch", "patch"]
+    s["sim_executable"] = s["hw_executable"] = [False, True, True]
+    return s
+
+
+def test_agreement_table_edge_cases():
+    rows = {r.cells[0]: r.cells[1:] for r in PD.agreement_table(_edge_scores(), "HW").rows}
+    assert rows["Predicted primitive identical"] == ["33.3 (1/3)", ""]  # both predicted nothing
+    assert rows["Executed primitive identical"] == [
+        "33.3 (1/3)",
+        "sim / hw orbit / patch: 1; sim / hw survey / patch: 1",
+    ]
+    # Pair 3's hardware side executed patch for an orbit prediction; pair 1 executes nothing.
+    assert rows["Execution follows prediction (both sides)"] == ["66.7 (2/3)", ""]
+    no_match = PD.agreement_table(_edge_scores().iloc[1:], "HW").rows
+    assert {r.cells[0]: r.cells[1] for r in no_match}[
+        "O verdicts agree, action-matched pairs"
+    ] == "--"
+    assert PD.paired_table(_edge_scores(), "HW").name == "paired"
+    assert PD.agreement_table(_edge_scores(), "HW").name == "paired_agreement"
+
+
+def test_table_iv_caption():
+    assert PD.paired_table(_edge_scores(), "HW").caption == (
+        "Selection and observation outcomes in 3 matched simulation--hardware pairs; "
+        "hardware column: HW. Rates are percentages with counts in parentheses. "
+        "Agreement denotes matching binary verdicts for the indicated metric. Coverage is "
+        "scored for the primitive executed on each platform; joint success requires both "
+        "reference-matched selection and observation completion."
+    )
+
+
+def test_per_target_rates_are_in_target_order():
+    rates = PD.per_target_rates(_edge_scores(), "O")  # T2's pair comes first
+    assert list(rates.index) == ["T1", "T2"]
+    assert rates.loc["T1"].tolist() == [2, 0.5, 0.5, 1, 1]
+
+
+def test_kappa_and_correlation_edge_cases():
+    from scipy import stats
+
+    # One platform constant, the other not: kappa is defined (p_o = p_e = 2/3 -> 0).
+    assert PD._kappa([1, 1, 1], [1, 0, 1]) == 0.0
+    assert math.isnan(PD._corr(stats.pearsonr, np.array([]), np.array([])))
+    assert math.isnan(PD._corr(stats.pearsonr, np.array([0.5]), np.array([0.5])))
+    # Rates spanning exactly 0 to 1 (ptp 1) are no constant.
+    x, y = np.array([0.0, 1.0, 1.0]), np.array([0.0, 1.0, 0.5])
+    assert PD._corr(stats.pearsonr, x, y) == pytest.approx(0.8660254)
+    assert PD._corr(stats.pearsonr, y, x) == pytest.approx(0.8660254)
+
+
+def test_executed_primitive_detail_names_a_side_that_executed_nothing():
+    s = _scores([0], [1], ["T1"])
+    s["sim_predicted_primitive"] = s["sim_executed_primitive"] = [None]
+    s["sim_executable"] = [False]
+    rows = {r.cells[0]: r.cells[1:] for r in PD.agreement_table(s, "HW").rows}
+    assert rows["Executed primitive identical"] == ["0.0 (0/1)", "sim / hw none / orbit: 1"]
