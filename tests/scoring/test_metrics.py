@@ -404,7 +404,9 @@ def test_rates_of_empty_groups_are_undefined():
     empty = pd.DataFrame({"S": [], "O": [], "J": [], "K": []})
     assert np.isnan(metrics.summarise_outcomes(empty)["mean_K"])
     one = pd.DataFrame({"S": [1, 0], "O": [1, 1], "J": [1, 0], "K": [0.5, 1.0]})
-    assert metrics.summarise_outcomes(one)["mean_K"] == 0.75
+    out = metrics.summarise_outcomes(one)
+    assert out["mean_K"] == 0.75 and out["four_way"] == (1, 0, 1, 0)
+    assert (out["n"], out["n_O"], out["n_S"], out["n_J"]) == (2, 2, 1, 1)
 
 
 @pytest.mark.parametrize("confidence", [0.90, 0.95, 0.99])
