@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import itertools
 import math
+from fractions import Fraction
 
+import numpy as np
 import pandas as pd
 import pytest
 from hypothesis import given
@@ -67,6 +70,33 @@ def test_mmrv_is_zero_when_both_platforms_order_targets_alike(counts, rnd):
     hw_of = dict(zip(levels, sorted(rnd.sample(range(100), len(levels))), strict=True))
     hw = [hw_of[k] / 100 for k in counts]
     assert PD.mmrv(sim, hw) == 0.0
+
+
+def _mmrv_brute_force(sim_k: list[int], hw_k: list[int], n: int) -> Fraction:
+    """MMRV from its definition, exactly, on per-target success counts out of n: all
+    ordered pairs (i, j), a violation when the strict orders differ, charged
+    |hw_i - hw_j|; the worst charge per target, averaged over targets."""
+    worst = {i: Fraction(0) for i in range(len(sim_k))}
+    for i, j in itertools.product(range(len(sim_k)), repeat=2):
+        if (sim_k[i] > sim_k[j]) is not (hw_k[i] > hw_k[j]):
+            worst[i] = max(worst[i], Fraction(abs(hw_k[i] - hw_k[j]), n))
+    return sum(worst.values(), Fraction(0)) / len(sim_k)
+
+
+@given(
+    st.integers(1, 9).flatmap(
+        lambda n: st.tuples(
+            st.just(n),
+            st.lists(st.tuples(st.integers(0, n), st.integers(0, n)), min_size=1, max_size=6),
+        )
+    )
+)
+def test_mmrv_equals_a_brute_force_of_its_definition(case):
+    # Random rate vectors (ties on either platform included), not only order-preserving ones.
+    n, pairs_k = case
+    sim_k, hw_k = [a for a, _ in pairs_k], [b for _, b in pairs_k]
+    got = PD.mmrv([k / n for k in sim_k], [k / n for k in hw_k])
+    assert got == pytest.approx(float(_mmrv_brute_force(sim_k, hw_k, n)), abs=1e-12)
 
 
 def test_mmrv_needs_one_rate_per_target_on_both_platforms():
@@ -183,3 +213,223 @@ def test_tables_are_labelled_emulated_and_count_correctly():
     assert agree["Pearson r, per-target O rate"] == "1.000"  # (1, .5) vs (.5, 0)
     assert agree["MMRV, per-target O rate"] == "0.000"
     assert agree["O verdicts agree"] == "50.0 (2/4)"
+
+
+# A mixed set of six pairs on three targets: every Table IV and agreement cell below is
+# derived by hand in the comments (rates k/6; Wilson by its formula, z = 1.96).
+SPEC = [
+    # target, sim (K, C, S, O), hw (K, C, S, O), sim (predicted, executed), hw (...), hw executable
+    ("T1", (1, 1, 1, 1), (1, 1, 1, 1), ("orbit", "orbit"), ("orbit", "orbit"), True),
+    ("T1", (1, 1, 0, 1), (1, 1, 0, 1), ("patch", "patch"), ("patch", "patch"), True),
+    ("T2", (1, 1, 1, 1), (0, 1, 1, 0), ("survey", "survey"), ("survey", "survey"), True),
+    ("T2", (0, 1, 1, 0), (1, 1, 1, 1), ("orbit", "orbit"), ("orbit", "orbit"), True),
+    ("T3", (1, 1, 1, 1), (1, 1, 0, 1), ("patch", "patch"), ("survey", "patch"), True),
+    ("T3", (1, 1, 1, 1), (0, 0, 0, 0), ("orbit", "orbit"), ("top_view", None), False),
+]
+
+
+def _mixed_scores():
+    rows = []
+    for i, (target, sim, hw, sim_p, hw_p, hw_x) in enumerate(SPEC):
+        row = {"pair_id": f"P{i + 1:03d}", "target": target, "hw_platform": "hardware_emulated"}
+        for side, (k, c, s, o), (pred, executed), x in (
+            ("sim", sim, sim_p, True),
+            ("hw", hw, hw_p, hw_x),
+        ):
+            row.update(
+                {
+                    f"{side}_keeping_pass": bool(k),
+                    f"{side}_coverage_pass": bool(c),
+                    f"{side}_S": s,
+                    f"{side}_O": o,
+                    f"{side}_J": s * o,
+                    f"{side}_predicted_primitive": pred,
+                    f"{side}_executed_primitive": executed,
+                    f"{side}_executable": x,
+                }
+            )
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def test_paired_table_every_cell():
+    table = PD.paired_table(_mixed_scores(), "HW")
+    assert table.columns == ["Outcome", "Simulation", "HW", "Agreement"]
+    assert table.caption.startswith("Selection and observation outcomes in 6 matched")
+    assert "hardware column: HW." in table.caption
+    cells = [r.cells if hasattr(r, "cells") else r.title for r in table.rows]
+    assert cells == [
+        # K: sim 1,1,1,0,1,1; hw 1,1,0,1,1,0; equal in pairs 1, 2, 5
+        ["Target keeping", "83.3 (5/6)", "66.7 (4/6)", "50.0 (3/6)"],
+        ["Coverage pass", "100.0 (6/6)", "83.3 (5/6)", "83.3 (5/6)"],
+        # S: sim 1,0,1,1,1,1; hw 1,0,1,1,0,0
+        ["Selection (S)", "83.3 (5/6)", "50.0 (3/6)", "66.7 (4/6)"],
+        ["Observation (O)", "83.3 (5/6)", "66.7 (4/6)", "50.0 (3/6)"],
+        # J = S * O: sim 1,0,1,0,1,1; hw 1,0,0,1,0,0
+        ["Joint (J)", "66.7 (4/6)", "33.3 (2/6)", "33.3 (2/6)"],
+        "Selection-observation decomposition (counts)",
+        ["Selection", "Observation", "Simulation", "HW"],
+        ["Matched", "Complete", "4", "2"],
+        ["Matched", "Incomplete", "1", "1"],
+        ["Mismatched", "Complete", "1", "2"],
+        ["Mismatched", "Incomplete", "0", "1"],
+        "Observation completion by target (sim / hardware)",
+        ["Target 1", "100.0 (2/2)", "100.0 (2/2)", "100.0 (2/2)"],
+        ["Target 2", "50.0 (1/2)", "50.0 (1/2)", "0.0 (0/2)"],
+        ["Target 3", "100.0 (2/2)", "50.0 (1/2)", "50.0 (1/2)"],
+        "95% Wilson intervals (scipy binomtest, method='wilson')",
+        # 5/6: (5 + 1.92) / 9.84 -+ 0.199 * sqrt(5/6 + 0.96) = 0.703 -+ 0.267
+        ["Observation (O), 95% CI", "[43.6, 97.0]", "[30.0, 90.3]", ""],
+        ["Joint (J), 95% CI", "[30.0, 90.3]", "[9.7, 70.0]", ""],
+    ]
+    bold = {r.cells[0]: r.bold for r in table.rows if hasattr(r, "cells")}
+    assert bold["Joint (J)"] == (0, 1, 2) and bold["Observation (O)"] == ()
+
+
+def test_agreement_table_every_cell():
+    table = PD.agreement_table(_mixed_scores(), "HW")
+    assert table.caption == "Simulation versus HW agreement over 6 pairs."
+    assert table.columns == ["Measure", "Value", "Detail"]
+    assert table.notes == (
+        PD.MMRV_TIES,
+        "Correlations and MMRV use per-target rates (one value per target).",
+    )
+    assert [r.cells for r in table.rows] == [
+        # predicted differ in P005 (patch / survey) and P006 (orbit / top_view)
+        ["Predicted primitive identical", "66.7 (4/6)", ""],
+        ["Executed primitive identical", "83.3 (5/6)", "sim / hw orbit / none: 1"],
+        # P005's hardware side executed patch for a survey prediction
+        ["Execution follows prediction (both sides)", "83.3 (5/6)", ""],
+        ["O verdicts agree", "50.0 (3/6)", "both 3, sim only 2, hw only 1, neither 0"],
+        ["O verdicts agree, action-matched pairs", "60.0 (3/5)", ""],
+        # O: p_o = 1/2, p_e = 5/6 * 4/6 + 1/6 * 2/6 = 11/18, kappa = (1/2 - 11/18) / (7/18)
+        ["Cohen's kappa, O verdicts", "-0.286", "n = 6 pairs"],
+        # J: p_o = 1/3, p_e = 4/6 * 2/6 + 2/6 * 4/6 = 4/9, kappa = (1/3 - 4/9) / (5/9)
+        ["Cohen's kappa, J verdicts", "-0.200", "n = 6 pairs"],
+        # per-target O: sim (1, 1/2, 1), hw (1, 1/2, 1/2); deviations (1, -2, 1)/6 and
+        # (2, -1, -1)/6 give r = 3/6; the ranks give the same; MMRV: T1 against T3 is
+        # charged 1/2 (sim ties, hw 1 > 1/2), T3 against T2 0 (hw tie): (1/2 + 0 + 0) / 3
+        ["Pearson r, per-target O rate", "0.500", "3 targets"],
+        ["Spearman rho, per-target O rate", "0.500", "3 targets"],
+        ["MMRV, per-target O rate", "0.167", "3 targets, ties: see note"],
+        # per-target J: sim (1/2, 1/2, 1), hw (1/2, 1/2, 0): opposite orders, every
+        # target charged 1/2
+        ["Pearson r, per-target J rate", "-1.000", "3 targets"],
+        ["Spearman rho, per-target J rate", "-1.000", "3 targets"],
+        ["MMRV, per-target J rate", "0.500", "3 targets, ties: see note"],
+    ]
+
+
+def test_keeping_coverage_csv(tmp_path):
+    # (K, C) sim: 5 x (1, 1) and P004 (0, 1); hw: 4 x (1, 1), P003 (0, 1), P006 (0, 0)
+    PD.write_kc_csv(tmp_path / "kc.csv", _mixed_scores(), "HW", {"config_hash": "abc"})
+    lines = (tmp_path / "kc.csv").read_text().splitlines()
+    body = lines[lines.index("cell,K_pass,C_pass,meaning,simulation,hardware,hardware_label") :]
+    assert body[1:] == [
+        "both_pass,True,True,Observation complete,5,4,HW",
+        "keeping_only,True,False,Insufficient coverage,0,0,HW",
+        "coverage_only,False,True,Target-keeping failure,1,1,HW",
+        "neither,False,False,Both criteria fail,0,1,HW",
+    ]
+    assert lines[: lines.index(body[0])] == ["# config_hash: abc", "# hardware_label: HW"]
+
+
+def test_score_pairs_scores_both_sides_of_each_pair(tmp_path):
+    """score_pairs links the manifest's pairs to their logs and scores each side with
+    score_episode: here every hardware log keeps the target in 15 of 20 frames (K = 0.75
+    < 0.8), every simulated one in 16 (K = 0.8, kept)."""
+    from coralplan import io
+    from tests.sim.synthlogs import synthetic_log
+
+    m = pairs.design_manifest(_config(1))
+    paths = {"hw": [], "sim": []}
+    for side, kept in (("hw", 15), ("sim", 16)):
+        for eid, meta in _meta(m, side).items():
+            path = synthetic_log(tmp_path / f"{eid}.parquet", eid, "patch", "patch", kept=kept)
+            table = io.read_parquet(path)
+            episode = io.read_parquet_metadata(path)["episode"]
+            io.write_parquet(
+                path, table, metadata={"episode": {**episode, **meta, "episode_id": eid}}
+            )
+            paths[side].append(path)
+    scores = PD.score_pairs(m, paths["hw"], paths["sim"], metrics_main())
+    assert list(scores["pair_id"]) == list(m["pair_id"])
+    assert (scores["sim_K"] == 0.8).all() and (scores["hw_K"] == 0.75).all()
+    assert scores["sim_keeping_pass"].all() and not scores["hw_keeping_pass"].any()
+    assert (scores["sim_n_frames"] == 20).all() and (scores["hw_n_scored"] == 20).all()
+    assert set(scores["hw_platform"]) == {"hardware_emulated"}
+    with pytest.raises(ValueError, match="not an episode log"):
+        io.write_parquet(tmp_path / "bare.parquet", pd.DataFrame({"a": [1]}))
+        PD.load_episode(tmp_path / "bare.parquet")
+
+
+def metrics_main():
+    from coralplan.scoring.metrics import Criteria
+
+    return Criteria()
+
+
+def _edge_scores():
+    """Pair 1: nothing predicted or executed on either side (both non-executable); pair 2:
+    orbit / patch; pair 3: survey / patch, where hardware predicted orbit (executable)."""
+    s = _scores([1, 0, 1], [0, 0, 1], ["T2", "T1", "T1"])
+    s["sim_predicted_primitive"] = [None, "orbit", "survey"]
+    s["sim_executed_primitive"] = [None, "orbit", "survey"]
+    s["hw_predicted_primitive"] = [None, "patch", "orbit"]
+    s["hw_executed_primitive"] = [None, "patch", "patch"]
+    s["sim_executable"] = s["hw_executable"] = [False, True, True]
+    return s
+
+
+def test_agreement_table_edge_cases():
+    rows = {r.cells[0]: r.cells[1:] for r in PD.agreement_table(_edge_scores(), "HW").rows}
+    assert rows["Predicted primitive identical"] == ["33.3 (1/3)", ""]  # both predicted nothing
+    assert rows["Executed primitive identical"] == [
+        "33.3 (1/3)",
+        "sim / hw orbit / patch: 1; sim / hw survey / patch: 1",
+    ]
+    # Pair 3's hardware side executed patch for an orbit prediction; pair 1 executes nothing.
+    assert rows["Execution follows prediction (both sides)"] == ["66.7 (2/3)", ""]
+    no_match = PD.agreement_table(_edge_scores().iloc[1:], "HW").rows
+    assert {r.cells[0]: r.cells[1] for r in no_match}[
+        "O verdicts agree, action-matched pairs"
+    ] == "--"
+    assert PD.paired_table(_edge_scores(), "HW").name == "paired"
+    assert PD.agreement_table(_edge_scores(), "HW").name == "paired_agreement"
+
+
+def test_table_iv_caption():
+    assert PD.paired_table(_edge_scores(), "HW").caption == (
+        "Selection and observation outcomes in 3 matched simulation--hardware pairs; "
+        "hardware column: HW. Rates are percentages with counts in parentheses. "
+        "Agreement denotes matching binary verdicts for the indicated metric. Coverage is "
+        "scored for the primitive executed on each platform; joint success requires both "
+        "reference-matched selection and observation completion."
+    )
+
+
+def test_per_target_rates_are_in_target_order():
+    rates = PD.per_target_rates(_edge_scores(), "O")  # T2's pair comes first
+    assert list(rates.index) == ["T1", "T2"]
+    assert rates.loc["T1"].tolist() == [2, 0.5, 0.5, 1, 1]
+
+
+def test_kappa_and_correlation_edge_cases():
+    from scipy import stats
+
+    # One platform constant, the other not: kappa is defined (p_o = p_e = 2/3 -> 0).
+    assert PD._kappa([1, 1, 1], [1, 0, 1]) == 0.0
+    assert math.isnan(PD._corr(stats.pearsonr, np.array([]), np.array([])))
+    assert math.isnan(PD._corr(stats.pearsonr, np.array([0.5]), np.array([0.5])))
+    # Rates spanning exactly 0 to 1 (ptp 1) are no constant.
+    x, y = np.array([0.0, 1.0, 1.0]), np.array([0.0, 1.0, 0.5])
+    assert PD._corr(stats.pearsonr, x, y) == pytest.approx(0.8660254)
+    assert PD._corr(stats.pearsonr, y, x) == pytest.approx(0.8660254)
+
+
+def test_executed_primitive_detail_names_a_side_that_executed_nothing():
+    s = _scores([0], [1], ["T1"])
+    s["sim_predicted_primitive"] = s["sim_executed_primitive"] = [None]
+    s["sim_executable"] = [False]
+    rows = {r.cells[0]: r.cells[1:] for r in PD.agreement_table(s, "HW").rows}
+    assert rows["Executed primitive identical"] == ["0.0 (0/1)", "sim / hw none / orbit: 1"]

@@ -56,6 +56,44 @@ def test_hand_computed_case():
     # micro over 16 pooled decisions: 12 predicted (c rejected), 11 right (b's primitive
     # is wrong) -> P = 11/12, R = 11/16, F1 = 2 * 11 / (12 + 16)
     assert m["plan_f1_micro"] == pytest.approx(22 / 28)
+    # accepted 3/4, executable as accepted here; per-slot accuracy: primitive a, d;
+    # view a, b, d; priority a, b, d; task a, b, d (c is rejected: wrong everywhere)
+    assert (m["accepted"], m["executable"]) == (0.75, 0.75)
+    assert [m[f"acc_{s}"] for s in ("primitive", "view", "priority", "task_type")] == [
+        0.5,
+        0.75,
+        0.75,
+        0.75,
+    ]
+
+
+def test_an_accepted_plan_with_a_missing_slot_misses_that_slot_only():
+    # b is accepted with three slots: its missing task_type is a miss, never a label.
+    p = pred(
+        [
+            ("a", "orbit", "oblique", "high", "reconstruction"),
+            ("b", "orbit", "oblique", "low", None),
+            ("c", "survey", "wide", "low", "area_mapping"),
+            ("d", "patch", "close_up", "high", "condition_assessment"),
+        ]
+    )
+    m = plan_metrics(REF, p)
+    assert m["acc_task_type"] == 0.75 and m["exact"] == 0.75
+    # task: truth r r am ca / pred r - am ca -> r P=1 R=1/2 F=2/3; am 1; ca 1
+    assert m["f1_task_type"] == pytest.approx((2 / 3 + 1 + 1) / 3)
+
+
+def test_alignment_errors_name_the_records():
+    p = pred([(r, "orbit", "oblique", "high", "reconstruction") for r in "abcd"])
+    many = pd.concat([REF] + [REF.assign(record_id=f"x{i}") for i in range(6)])
+    with pytest.raises(KeyError, match=r"\['x0', 'x1', 'x2', 'x3', 'x4'\] \(6 missing\)"):
+        plan_metrics(many, p)
+    dup = pd.concat([p, p.iloc[[1, 2]]])
+    with pytest.raises(ValueError, match=r"duplicate predictions for \['b', 'c'\]"):
+        plan_metrics(REF, dup)
+    # At most five of them are named.
+    with pytest.raises(ValueError, match=r"for \['a', 'b', 'c', 'd', 'a'\]"):
+        plan_metrics(REF, pd.concat([p, p, p]))
 
 
 def test_predicted_only_class_counts_in_macro_average():
@@ -88,25 +126,29 @@ def test_seed_aggregation_averages_shuffles_within_seed_first():
 
 
 def test_rounding_happens_after_aggregation():
-    # 0.6665 and 0.6675 round to 66.7 and 66.8 (one decimal); the mean of the
-    # unrounded values (66.70) differs from the mean of rounded ones (66.75 -> 66.8).
+    # Prim of three seeds, in percent: 66.649, 66.649, 66.660.
+    # Unrounded: mean 199.958 / 3 = 66.6527 -> "66.7"; deviations -0.00367, -0.00367,
+    # +0.00733 give SD sqrt(8.07e-5 / 2) = 0.00635 -> "0.0". Rounded first to 0.1 pp
+    # (66.6, 66.6, 66.7): mean 66.633 -> "66.6" and SD 0.0577 -> "0.1". The two orders
+    # print differently, so the cell says which one ran.
     scores = pd.DataFrame(
         {
-            "family": ["full", "full"],
-            "split": ["test", "test"],
-            "seed": [42, 43],
-            "n": [10, 10],
-            "prim": [0.66649, 0.66751],
-            "exact": [0.5, 0.5],
-            "plan_f1": [0.4, 0.4],
-            "plan_f1_micro": [0.5, 0.5],
+            "family": ["full"] * 3,
+            "split": ["test"] * 3,
+            "seed": [42, 43, 44],
+            "n": [10] * 3,
+            "prim": [0.66649, 0.66649, 0.66660],
+            "exact": [0.5] * 3,
+            "plan_f1": [0.4] * 3,
+            "plan_f1_micro": [0.5] * 3,
         }
     )
     agg = aggregate(scores)
-    assert agg.loc[0, "prim_mean"] == pytest.approx(66.7)
-    table = planning_table(agg, {"test": 10}, [42, 43])
+    assert agg.loc[0, "prim_mean"] == pytest.approx(66.65267, abs=1e-5)
+    assert agg.loc[0, "prim_sd"] == pytest.approx(0.0063509, abs=1e-6)
+    table = planning_table(agg, {"test": 10}, [42, 43, 44])
     row = [r for r in table.rows if hasattr(r, "cells")][0]
-    assert row.cells[:3] == ["CoralPlan", "Synth", "66.7 ± 0.1"]
+    assert row.cells[:3] == ["CoralPlan", "Synth", "66.7 ± 0.0"]
 
 
 def test_table_layout_unreported_cells():
