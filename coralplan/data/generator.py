@@ -33,7 +33,9 @@ Scenes: how the image relates to the primitive
         reef_transect   many colonies on reef rubble, a view along the reef -> survey
         table_above     a flat colony (mostly table) seen from nearly above -> top-view
     In the pool the same kinds apply to the photographed target (reef_transect
-    there is a side view along the row of the four targets).
+    there is a side view along the row of the four targets); half the pool photos
+    are instead taken from the simulator's start pose (kind `start_view`, any
+    primitive), at every turbidity and lighting level (`pool_conditions`).
     Backgrounds: sand or reef rubble (seabed), tiles (pool). Health drives the
     colony colours (`coralplan.world.corals.health_rgba`); water colour,
     turbidity, light and camera effects vary per record. The `scene` column
@@ -118,6 +120,15 @@ _FORM_GIVEN_KIND = {
     },
     "table_above": {"table": 0.6, "encrusting": 0.2, "massive": 0.2},
 }
+# The pool's start pose, as the simulator sets it (sim.episode.start_standoff_m,
+# sim.camera.tilt_deg, sim.episode.start_jitter_m defaults; a test keeps them equal):
+# in the pool every trial starts there, whatever the primitive, so a share of the
+# physical-target photos is taken from it, with every primitive (docs/vehicle_model.md).
+POOL_START_STANDOFF_M = 1.0
+POOL_START_TILT_DEG = 20.0
+POOL_START_JITTER_M = 0.05
+POOL_START_VIEW_SHARE = 0.5
+POOL_CAMERA_EFFECTS_SHARE = 0.5
 _SOURCE_CODE = {"synthetic": 1, "wild": 2, "physical_target": 3}
 _TAN = np.tan(np.deg2rad(FOVY_DEG) / 2)
 
@@ -226,6 +237,13 @@ class _Layout:
         return None
 
 
+def pool_conditions(rng: np.random.Generator) -> tuple[str, str]:
+    """(turbidity, lighting) of one pool photo: every level of the trial matrix, uniformly,
+    since the planner sees each of them in the pool (a quarter of the suite is "high")."""
+    level = optics.TURBIDITY_LEVELS[int(rng.integers(len(optics.TURBIDITY_LEVELS)))]
+    return level, optics.LIGHTING_LEVELS[int(rng.integers(len(optics.LIGHTING_LEVELS)))]
+
+
 def _style(rng: np.random.Generator, domain: str) -> dict:
     """Water, light and camera effects of one record."""
     if domain == "synthetic":
@@ -264,14 +282,19 @@ def _style(rng: np.random.Generator, domain: str) -> dict:
         head = (rng.uniform(0.15, 0.35), rng.uniform(0.15, 0.45))  # diver's strobe
     else:  # physical_target: the pool
         colour = "pool"
-        level = grammar.draw(rng, {"clear": 0.5, "low": 0.4, "medium": 0.1})
-        post = {
-            "gains": rng.uniform(0.97, 1.03, 3),
-            "blur": rng.uniform(0.2, 0.6),
-            "noise": rng.uniform(1.0, 3.0),
-            "vignette": rng.uniform(0.1, 0.35),
-        }
-        preset = optics.LIGHTING[grammar.draw(rng, {k: 1.0 for k in optics.LIGHTING})]
+        level, lighting = pool_conditions(rng)
+        # Half the photos keep the simulator's clean frame (water model only), half get
+        # the camera effects a real pool camera adds.
+        if rng.random() < POOL_CAMERA_EFFECTS_SHARE:
+            post = {
+                "gains": rng.uniform(0.97, 1.03, 3),
+                "blur": rng.uniform(0.2, 0.6),
+                "noise": rng.uniform(1.0, 3.0),
+                "vignette": rng.uniform(0.1, 0.35),
+            }
+        else:
+            post = {}
+        preset = optics.LIGHTING[lighting]
         sun = preset.lamp_diffuse
         head = (preset.headlight_ambient, preset.headlight_diffuse)
     water = optics.turbidity_water(level, colour, rng)
@@ -332,9 +355,15 @@ def _camera_outside(lookat, dist, az, el, colony, pos, yaw):
 
 
 def sample_scene(
-    rng: np.random.Generator, world: World, rec: dict, kind: str, domain: str
+    rng: np.random.Generator,
+    world: World,
+    rec: dict,
+    kind: str,
+    domain: str,
+    start_view: bool = False,
 ) -> tuple[Scene, str, str]:
-    """A scene for one record; returns (scene, growth form of the main colony, background)."""
+    """A scene for one record; returns (scene, growth form of the main colony, background).
+    `start_view` (pool only): the camera takes the pool's start pose instead of the kind's."""
     health = rec["health"]
     style = _style(rng, domain)
     placements: list[Placement] = []
@@ -413,7 +442,16 @@ def sample_scene(
 
     ref = np.array([tx, ty, colony.height / 2])
     rb = colony.bounding_radius
-    if kind == "lone_colony":
+    if domain == "physical_target" and start_view:
+        # The pool's start pose (coralplan.sim.episode.PoolSim.start_camera): the camera
+        # at the start standoff from the target, its optical axis tilted down by the
+        # camera tilt, with the start perturbation; azimuth free (it depends on where the
+        # target stands in the pool).
+        lookat = ref
+        dist = POOL_START_STANDOFF_M + rng.normal(0, POOL_START_JITTER_M)
+        el = -POOL_START_TILT_DEG + np.degrees(rng.normal(0, POOL_START_JITTER_M) / dist)
+        az = rng.uniform(0, 360)
+    elif kind == "lone_colony":
         dist = rb / _TAN * rng.uniform(1.4, 2.4)
         el, az = rng.uniform(-45, -12), rng.uniform(0, 360)
         lookat = ref + rng.normal(0, [0.3 * rb, 0.3 * rb, 0.1 * rb])
@@ -514,7 +552,10 @@ def record_for(rec: dict, rng: np.random.Generator, world: World) -> tuple[dict,
     else:
         domain = source
         kind = grammar.draw(rng, SCENE_GIVEN_PRIMITIVE[rec["primitive"]])
-    scene, form, background = sample_scene(rng, world, rec, kind, domain)
+    start_view = source == "physical_target" and rng.random() < POOL_START_VIEW_SHARE
+    scene, form, background = sample_scene(rng, world, rec, kind, domain, start_view)
+    if start_view:
+        kind = "start_view"
     row = {
         "record_id": rec["record_id"],
         "image": f"images/{rec['record_id']}.png",

@@ -113,7 +113,7 @@ def vision_features(model, processor, images: list[np.ndarray]) -> np.ndarray:
     feats = []
     with torch.no_grad():
         for first in range(0, len(images), 64):
-            vis = processor.image_processor(images=images[first : first + 64], return_tensors="pt")
+            vis = processor.pixels(images[first : first + 64])
             pixels = vis["pixel_values"].to(model.device, model.dtype)
             out = model.get_image_features(pixels, vis["image_grid_thw"], return_dict=True)
             feats += [f.float().mean(dim=0).cpu().numpy() for f in out.pooler_output]

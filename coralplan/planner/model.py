@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 import itertools
 import json
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -33,6 +34,9 @@ if TYPE_CHECKING:
     import torch
 
 PROMPT_PATH = RESOURCES / "planner" / "prompt.yaml"
+# Side of the CoralVLM images (data.generator.image_size's default): the size a base that
+# does not pin one (the 7B) is shown, so every frame gives the training images' grid.
+TRAINING_IMAGE_SIDE = 112
 SETTINGS = ("full", "instruction_only", "image_only")
 IMAGE_PAD = "<|image_pad|>"
 SPECIAL_TOKENS = [
@@ -60,6 +64,38 @@ QWEN_PRETOKENIZE = (
     r"(?i:'s|'t|'re|'ve|'m|'ll|'d)|[^\r\n\p{L}\p{N}]?\p{L}+|\p{N}| ?[^\s\p{L}\p{N}]+[\r\n]*"
     r"|\s*[\r\n]+|\s+(?!\S)|\s+"
 )
+
+
+@functools.cache
+def pinned_side(image_processor) -> int | None:
+    """The square side a processor pins every image to (the tiny base: shortest and longest
+    edge both side**2 pixels), or None when it keeps a range of sizes (the 7B)."""
+    size = getattr(image_processor, "size", None) or {}
+    lo, hi = size.get("shortest_edge"), size.get("longest_edge")
+    if lo is None or lo != hi:
+        return None
+    side = math.isqrt(int(hi))
+    return side if side * side == int(hi) else None
+
+
+def training_view(image: np.ndarray, side: int) -> np.ndarray:
+    """The planner's one image path: centre-crop to the training images' square aspect,
+    then resize to `side` x `side` (the CoralVLM image size). A 160x120 pool frame and a
+    112x112 training image then give the same patch grid (4x4 merged tokens at 112);
+    without this the processor keeps the frame's 4:3 aspect and makes a 3x4 grid that
+    never occurs in training. Images already `side` x `side` pass unchanged."""
+    from PIL import Image
+
+    arr = np.asarray(image)
+    h, w = arr.shape[:2]
+    if (h, w) == (side, side):
+        return arr
+    m = min(h, w)
+    top, left = (h - m) // 2, (w - m) // 2
+    crop = np.ascontiguousarray(arr[top : top + m, left : left + m])
+    if m == side:
+        return crop
+    return np.asarray(Image.fromarray(crop).resize((side, side), Image.Resampling.BICUBIC))
 
 
 @functools.cache
@@ -258,9 +294,12 @@ def load_base(base_dir: str | Path, dtype: torch.dtype | None = None, device: st
 class PlanProcessor:
     """Images + chat prompts -> model inputs (left-padded), and answer labels."""
 
-    def __init__(self, tokenizer, image_processor):
+    def __init__(self, tokenizer, image_processor, image_side: int | None = None):
         self.tokenizer = tokenizer
         self.image_processor = image_processor
+        # Every image (training, prediction, sim, twin, real logs) is brought to this side
+        # by `training_view` before the image processor.
+        self.image_side = image_side or pinned_side(image_processor) or TRAINING_IMAGE_SIDE
         if tokenizer.chat_template is None:
             tokenizer.chat_template = CHAT_TEMPLATE
         self.image_token_id = tokenizer.convert_tokens_to_ids(IMAGE_PAD)
@@ -285,7 +324,7 @@ class PlanProcessor:
         out: dict[str, torch.Tensor] = {}
         grids = iter(())
         if present:
-            vis = self.image_processor(images=present, return_tensors="pt")
+            vis = self.pixels(present)
             out["pixel_values"] = vis["pixel_values"]
             out["image_grid_thw"] = vis["image_grid_thw"]
             grids = iter(vis["image_grid_thw"])
@@ -296,6 +335,11 @@ class PlanProcessor:
             encoded.append(self.tokenize(prompt, grid, answer, index=i))
         out.update(self.collate(encoded, with_labels=answers is not None))
         return out
+
+    def pixels(self, images: list[np.ndarray]) -> dict[str, torch.Tensor]:
+        """pixel_values and image_grid_thw of images, through the one image path."""
+        views = [training_view(im, self.image_side) for im in images]
+        return self.image_processor(images=views, return_tensors="pt")
 
     def image_tokens(self, grid_thw: torch.Tensor) -> int:
         """How many <|image_pad|> tokens one image of this patch grid takes."""

@@ -273,7 +273,7 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
     # Pixel patches of every image, computed once (the processor is deterministic).
     pixels, grids = [], []
     for first in range(0, len(images), 64):
-        vis = processor.image_processor(images=images[first : first + 64], return_tensors="pt")
+        vis = processor.pixels(images[first : first + 64])
         per = vis["image_grid_thw"].prod(dim=1).tolist()
         pixels.extend(torch.split(vis["pixel_values"], per))
         grids.extend(vis["image_grid_thw"])

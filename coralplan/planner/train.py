@@ -77,7 +77,7 @@ def encode_examples(base, processor, images, prompts, answers) -> list[Example]:
     with torch.no_grad():
         for first in range(0, len(with_image), VISION_CHUNK):
             idx = with_image[first : first + VISION_CHUNK]
-            vis = processor.image_processor(images=[images[i] for i in idx], return_tensors="pt")
+            vis = processor.pixels([images[i] for i in idx])
             pixels = vis["pixel_values"].to(base.device, base.dtype)
             grid = vis["image_grid_thw"].to(base.device)
             out = base.get_image_features(pixels, grid, return_dict=True).pooler_output
