@@ -51,7 +51,8 @@ def changed_jobs(config, change) -> set[str]:
 
 def test_a_new_training_seed_reaches_no_hardware_or_sim_job(config):
     changed = changed_jobs(config, lambda c: c["planner"]["seeds"].append(45))
-    assert changed == {"planner:score", "planner:table", "report:compare"}
+    # diagnostics: the held-out phrasings run every seed's adapters.
+    assert changed == {"planner:score", "planner:table", "planner:diagnostics", "report:compare"}
 
 
 def test_a_twin_parameter_reaches_only_the_twin_jobs(config):

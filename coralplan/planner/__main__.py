@@ -172,6 +172,7 @@ def cmd_diagnostics(args) -> None:
         tiny_seed=args.tiny_seed,
         stem=args.stem,
         config=args.config,
+        adapters_dir=args.adapters_dir,
     )
 
 
@@ -236,6 +237,7 @@ p = COMMANDS.add(
 for name in ("--scores", "--splits-dir", "--data-root", "--base-dir", "--stem"):
     p.add_argument(name, required=True)
 p.add_argument("--tiny-seed", type=int, help="init seed of a tiny base (random-init probe)")
+p.add_argument("--adapters-dir", help="trained adapters (held-out phrasings); none: skipped")
 
 p = COMMANDS.add("counterfactual", cmd_counterfactual, "counterfactual probe table", config=True)
 p.add_argument("--inputs", nargs="+", required=True)

@@ -17,28 +17,44 @@ Exact ceiling       what the generator's own plan model allows (`coralplan.data.
 linear probe        logistic regression (scikit-learn, fixed seed) on the frozen vision
                     tower's mean-pooled features, fit on the training split and scored on
                     the synthetic test split, for health and primitive, for the base and
-                    (tiny base) the random initialisation it started from.
+                    (tiny base) the random initialisation it started from, and on 54 raw
+                    colour statistics of the same images (the baseline a vision tower
+                    must beat); 95 % percentile bootstrap intervals over test records,
+                    and paired differences between the feature sets;
+held-out phrasings  primitive accuracy of the full and instruction-only adapters (mean
+                    over seeds) on operator phrasings of resources/planner/
+                    heldout_phrasings.yaml, never used for any choice, each paired with
+                    test-split images of its primitive.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
 import numpy as np
 import pandas as pd
+import yaml
 
 from coralplan import layout, vocab
 from coralplan.data import grammar
 from coralplan.io import read_parquet
+from coralplan.layout import RESOURCES
 from coralplan.planner import model as M
 from coralplan.planner.data import load_images, read_split, scorable
 from coralplan.planner.metrics import seed_aggregate
+from coralplan.planner.parser import parse_plan
 from coralplan.planner.scores import LAYOUT, SPLIT_LABELS
 from coralplan.provenance import provenance
 from coralplan.tables import Table, fmt_num, write_table
 
 PROBE_TARGETS = ("health", "primitive")
+COLOUR_BASELINE = "raw colour statistics"
+BOOTSTRAP = 2000  # resamples of the test records for the probes' 95 % intervals
+HELDOUT_PATH = RESOURCES / "planner" / "heldout_phrasings.yaml"
+HELDOUT_IMAGES = 3  # test images paired with each held-out phrasing
+HELDOUT_SETTINGS = ("full", "instruction_only")
 
 
 # ------------------------------------------------------------ Exact ceiling
@@ -120,28 +136,138 @@ def vision_features(model, processor, images: list[np.ndarray]) -> np.ndarray:
     return np.stack(feats)
 
 
-def probe_accuracy(train_x, train_y, test_x, test_y, seed: int = 0) -> float:
+def colour_statistics(images: list[np.ndarray]) -> np.ndarray:
+    """54 raw colour statistics per image (the baseline a vision tower must beat): channel
+    means and standard deviations, and the mean colour of each cell of a 4x4 grid."""
+    rows = []
+    for image in images:
+        x = np.asarray(image, dtype=np.float64) / 255.0
+        h, w = x.shape[:2]
+        cells = [
+            x[i * h // 4 : (i + 1) * h // 4, j * w // 4 : (j + 1) * w // 4].mean(axis=(0, 1))
+            for i in range(4)
+            for j in range(4)
+        ]
+        rows.append(np.concatenate([x.mean(axis=(0, 1)), x.std(axis=(0, 1)), *cells]))
+    return np.stack(rows)
+
+
+def probe_predictions(train_x, train_y, test_x, seed: int = 0) -> np.ndarray:
+    """A standardised logistic regression fit on train, its predictions on test."""
     from sklearn.linear_model import LogisticRegression
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
 
     clf = make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000, random_state=seed))
     clf.fit(train_x, train_y)
-    return float((clf.predict(test_x) == np.asarray(test_y)).mean())
+    return clf.predict(test_x)
+
+
+def probe_accuracy(train_x, train_y, test_x, test_y, seed: int = 0) -> float:
+    return float((probe_predictions(train_x, train_y, test_x, seed) == np.asarray(test_y)).mean())
+
+
+def bootstrap_interval(
+    correct: np.ndarray, baseline: np.ndarray | None = None, n: int = BOOTSTRAP, seed: int = 0
+) -> tuple[float, float, float]:
+    """Accuracy (or, with `baseline`, the paired difference of accuracies) with its 95 %
+    percentile bootstrap interval over the test records."""
+    correct = np.asarray(correct, dtype=float)
+    diff = correct - (0.0 if baseline is None else np.asarray(baseline, dtype=float))
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(diff), (n, len(diff)))
+    means = diff[idx].mean(axis=1)
+    lo, hi = np.percentile(means, [2.5, 97.5])
+    return float(diff.mean()), float(lo), float(hi)
 
 
 def linear_probes(
     bases: dict[str, Any], processor, train: pd.DataFrame, test: pd.DataFrame, data_root
 ) -> list[dict[str, Any]]:
+    """Per feature set (each base's frozen vision features, raw colour statistics) and
+    target: accuracy on test with its bootstrap interval, and each base's paired
+    difference to every other feature set."""
     train_images, test_images = load_images(train, data_root), load_images(test, data_root)
+    features = {
+        name: tuple(vision_features(model, processor, x) for x in (train_images, test_images))
+        for name, model in bases.items()
+    }
+    features[COLOUR_BASELINE] = (colour_statistics(train_images), colour_statistics(test_images))
     rows = []
-    for name, model in bases.items():
-        tr, te = (vision_features(model, processor, x) for x in (train_images, test_images))
-        for target in PROBE_TARGETS:
-            acc = probe_accuracy(tr, train[target], te, test[target])
-            majority = float((test[target] == train[target].mode().iloc[0]).mean())
-            rows.append({"base": name, "target": target, "accuracy": acc, "majority": majority})
+    for target in PROBE_TARGETS:
+        truth = test[target].to_numpy()
+        correct = {
+            name: probe_predictions(tr, train[target], te) == truth
+            for name, (tr, te) in features.items()
+        }
+        majority = float((truth == train[target].mode().iloc[0]).mean())
+        for name, hits in correct.items():
+            acc, lo, hi = bootstrap_interval(hits)
+            rows.append(
+                {
+                    "base": name,
+                    "target": target,
+                    "accuracy": acc,
+                    "lo": lo,
+                    "hi": hi,
+                    "majority": majority,
+                }
+            )
+        for name in bases:
+            for other in correct:
+                if other == name:
+                    continue
+                d, lo, hi = bootstrap_interval(correct[name], correct[other])
+                rows.append(
+                    {
+                        "base": f"{name} - {other}",
+                        "target": target,
+                        "accuracy": d,
+                        "lo": lo,
+                        "hi": hi,
+                        "majority": majority,
+                        "difference": True,
+                    }
+                )
     return rows
+
+
+# ------------------------------------------------------ held-out phrasings
+
+
+@functools.cache
+def heldout_phrasings(path: str | None = None) -> dict[str, list[str]]:
+    with open(path or HELDOUT_PATH, encoding="utf-8") as fh:
+        return yaml.safe_load(fh)
+
+
+def heldout_pairs(test: pd.DataFrame, images_per_phrasing: int = HELDOUT_IMAGES, seed: int = 0):
+    """Each held-out phrasing with `images_per_phrasing` test-split images of its own
+    primitive, drawn without replacement, deterministically."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for prim, phrasings in heldout_phrasings().items():
+        pool = test[test["primitive"] == prim]
+        if len(pool) == 0:
+            raise ValueError(f"held-out phrasings: the test split has no '{prim}' record")
+        for text in phrasings:
+            take = rng.choice(len(pool), min(images_per_phrasing, len(pool)), replace=False)
+            for i in sorted(take):
+                rows.append(
+                    {"instruction": text, "primitive": prim, "image": pool["image"].iloc[i]}
+                )
+    return pd.DataFrame(rows)
+
+
+def heldout_accuracy(planner, pairs: pd.DataFrame, data_root) -> dict[str, float]:
+    """Primitive accuracy of one planner on the held-out pairs: overall and per primitive."""
+    images = load_images(pairs, data_root)
+    texts = planner.predict(images, list(pairs["instruction"]))
+    hit = np.array([parse_plan(t).primitive for t in texts]) == pairs["primitive"].to_numpy()
+    out = {"all": float(hit.mean())}
+    for prim in dict.fromkeys(pairs["primitive"]):
+        out[prim] = float(hit[pairs["primitive"].to_numpy() == prim].mean())
+    return out
 
 
 # -------------------------------------------------------------------- table
@@ -162,8 +288,19 @@ def slot_accuracy(scores: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _with_interval(p: dict[str, Any] | None) -> str:
+    if p is None:
+        return ""
+    if "lo" not in p:
+        return fmt_num(100 * p["accuracy"])
+    return f"{fmt_num(100 * p['accuracy'])} [{fmt_num(100 * p['lo'])}, {fmt_num(100 * p['hi'])}]"
+
+
 def diagnostics_table(
-    acc: pd.DataFrame, ceilings: dict[str, dict[str, dict[str, float]]], probes: list[dict]
+    acc: pd.DataFrame,
+    ceilings: dict[str, dict[str, dict[str, float]]],
+    probes: list[dict],
+    heldout: dict[str, dict[str, float]] | None = None,
 ):
     labels = {family: label for family, label, *_ in LAYOUT}
     table = Table(
@@ -174,8 +311,9 @@ def diagnostics_table(
             "ceiling (%) the CoralVLM generator's own plan model allows when the primitive "
             "is known (mode of each slot given primitive and health, slot noise "
             f"{grammar.SLOT_NOISE}; with cues: the instruction's priority and purpose cues "
-            "read when present); linear probes (%) of the frozen vision features, fit on "
-            "train, scored on the synthetic test split."
+            "read when present); linear probes (%, 95 % bootstrap interval) of the frozen "
+            "vision features and of raw colour statistics, fit on train, scored on the "
+            "synthetic test split; primitive accuracy (%) on held-out operator phrasings."
         ),
         columns=[
             "Part",
@@ -201,20 +339,70 @@ def diagnostics_table(
             split = SPLIT_LABELS.get(split, split)
             table.add("ceiling", variant, split, "100.0", *cells, fmt_num(100 * c["exact"]), "")
     table.section("Linear probe of the frozen vision features")
-    for name in dict.fromkeys(p["base"] for p in [*probes, {"base": "majority answer"}]):
+    names = dict.fromkeys(p["base"] for p in probes if not p.get("difference"))
+    for name in [*names, "majority answer"]:
         got = {p["target"]: p for p in probes if p["base"] == name}
         if name == "majority answer":
             got = {p["target"]: {"accuracy": p["majority"]} for p in probes}
-        prim = fmt_num(100 * got["primitive"]["accuracy"]) if "primitive" in got else ""
-        health = fmt_num(100 * got["health"]["accuracy"]) if "health" in got else ""
-        label = name if name == "majority answer" else f"{name} base"
+        label = name if name in ("majority answer", COLOUR_BASELINE) else f"{name} base"
+        prim, health = _with_interval(got.get("primitive")), _with_interval(got.get("health"))
         table.add("probe", label, "Synth", prim, "", "", "", "", health)
+    for name in dict.fromkeys(p["base"] for p in probes if p.get("difference")):
+        got = {p["target"]: p for p in probes if p["base"] == name}
+        prim, health = _with_interval(got.get("primitive")), _with_interval(got.get("health"))
+        table.add("probe difference", name, "Synth", prim, "", "", "", "", health)
+    if heldout:
+        table.section("Held-out operator phrasings (primitive accuracy, mean over seeds)")
+        for setting, acc_by in heldout.items():
+            for key, value in acc_by.items():
+                split = "all" if key == "all" else vocab.label("primitive", key)
+                table.add(
+                    "held-out",
+                    labels.get(setting, setting),
+                    split,
+                    fmt_num(100 * value),
+                    "",
+                    "",
+                    "",
+                    "",
+                    "",
+                )
     table.notes = [
-        "Probe rows: accuracy of a logistic regression on the mean-pooled frozen vision "
-        "features for the primitive and for health; 'majority answer' always answers the "
-        "training split's most frequent value."
+        "Probe rows: accuracy of a standardised logistic regression on the mean-pooled "
+        "frozen vision features (or on 54 raw colour statistics: channel means and SDs and "
+        "a 4x4 grid of mean colours) for the primitive and for health, with the 95 % "
+        f"percentile bootstrap interval over test records ({BOOTSTRAP} resamples); "
+        "'a - b' rows: paired difference of accuracies (points); 'majority answer' always "
+        "answers the training split's most frequent value.",
+        "Held-out rows: resources/planner/heldout_phrasings.yaml, each phrasing with "
+        f"{HELDOUT_IMAGES} test-split images of its primitive; never used for any choice.",
     ]
     return table
+
+
+def heldout_table(
+    pairs: pd.DataFrame, data_root, base_dir, adapters_dir, seeds, settings, options
+) -> dict[str, dict[str, float]]:
+    """Mean over seeds of each adapter setting's held-out accuracies."""
+    from coralplan.planner.api import load_planner
+
+    out = {}
+    for setting in [s for s in HELDOUT_SETTINGS if s in settings]:
+        runs = []
+        for seed in seeds:
+            spec = {
+                "name": f"{setting}-{seed}",
+                "kind": "adapter",
+                "setting": setting,
+                "seed": int(seed),
+            }
+            runs.append(
+                heldout_accuracy(
+                    load_planner(spec, base_dir, adapters_dir, **options), pairs, data_root
+                )
+            )
+        out[setting] = {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}
+    return out
 
 
 def write_diagnostics(
@@ -226,15 +414,17 @@ def write_diagnostics(
     tiny_seed: int | None,
     stem,
     config: dict[str, Any],
+    adapters_dir=None,
 ) -> None:
     scores = read_parquet(scores_path)
-    splits = config["planner"]["eval_splits"]
+    cfg = config["planner"]
+    splits = cfg["eval_splits"]
     refs = {s: scorable(read_split(layout.split_file(s, splits_dir))) for s in splits}
     ceilings = {
         name: {s: exact_ceiling(refs[s], with_cues) for s in splits}
         for name, with_cues in (("no cues", False), ("with cues", True))
     }
-    device, dtype = M.resolve_compute(config["planner"].get("compute"))
+    device, dtype = M.resolve_compute(cfg.get("compute"))
     base, processor = M.load_base(base_dir, dtype=dtype, device=device)
     bases = {"pretrained" if tiny_seed is not None else "given": base}
     if tiny_seed is not None:
@@ -242,8 +432,21 @@ def write_diagnostics(
     train = scorable(read_split(layout.split_file("train", splits_dir)))
     test = scorable(read_split(layout.split_file("test", splits_dir)))
     probes = linear_probes(bases, processor, train, test, data_root)
-    table = diagnostics_table(slot_accuracy(scores), ceilings, probes)
+    heldout = None
+    if adapters_dir is not None:
+        from coralplan.planner.targets import inference_options
+
+        heldout = heldout_table(
+            heldout_pairs(test),
+            data_root,
+            base_dir,
+            adapters_dir,
+            cfg["seeds"],
+            cfg["settings"],
+            inference_options(config),
+        )
+    table = diagnostics_table(slot_accuracy(scores), ceilings, probes, heldout)
     write_table(stem, table, provenance(config))
 
 
-__all__ = ["exact_ceiling", "linear_probes", "slot_ceilings", "write_diagnostics"]
+__all__ = ["exact_ceiling", "heldout_pairs", "linear_probes", "slot_ceilings", "write_diagnostics"]

@@ -59,14 +59,13 @@ CHAT_TEMPLATE = (
     "{% endfor %}{% endif %}<|im_end|>\n{% endfor %}"
     "{% if add_generation_prompt %}<|im_start|>assistant\n{% endif %}"
 )
-# Qwen2's pre-tokenizer expression.
-QWEN_PRETOKENIZE = (
-    r"(?i:'s|'t|'re|'ve|'m|'ll|'d)|[^\r\n\p{L}\p{N}]?\p{L}+|\p{N}| ?[^\s\p{L}\p{N}]+[\r\n]*"
-    r"|\s*[\r\n]+|\s+(?!\S)|\s+"
-)
+# The tiny base's pre-tokenizer: words, digits, punctuation runs and whitespace are
+# separate pieces, so a word is the same token in prose (" orbit") and in a JSON value
+# ('"orbit'); Qwen2's expression glues one leading space or quote to the word, which makes
+# them different tokens (and under LoRA the embeddings and output layer stay frozen).
+TINY_PRETOKENIZE = r"\p{L}+|\p{N}|[^\s\p{L}\p{N}]+|\s+"
 
 
-@functools.cache
 def pinned_side(image_processor) -> int | None:
     """The square side a processor pins every image to (the tiny base: shortest and longest
     edge both side**2 pixels), or None when it keeps a range of sizes (the 7B)."""
@@ -145,13 +144,18 @@ def interface_texts() -> list[str]:
 
 def build_tokenizer(texts: list[str], vocab_size: int):
     from tokenizers import Regex, Tokenizer, decoders, models, normalizers, pre_tokenizers, trainers
-    from transformers import Qwen2Tokenizer
+    from transformers import PreTrainedTokenizerFast
 
     tok = Tokenizer(models.BPE())
-    tok.normalizer = normalizers.NFC()
+    # Case and whitespace are normalised inside the tokenizer (saved with it in
+    # tokenizer.json, so every later load gets them): "Orbit", "ORBIT" and "orbit" are one
+    # token, and runs of spaces or newlines one space. Special tokens are not normalised.
+    tok.normalizer = normalizers.Sequence(
+        [normalizers.NFC(), normalizers.Lowercase(), normalizers.Replace(Regex(r"\s+"), " ")]
+    )
     tok.pre_tokenizer = pre_tokenizers.Sequence(
         [
-            pre_tokenizers.Split(Regex(QWEN_PRETOKENIZE), behavior="isolated"),
+            pre_tokenizers.Split(Regex(TINY_PRETOKENIZE), behavior="isolated"),
             pre_tokenizers.ByteLevel(add_prefix_space=False, use_regex=False),
         ]
     )
@@ -163,12 +167,13 @@ def build_tokenizer(texts: list[str], vocab_size: int):
         show_progress=False,
     )
     tok.train_from_iterator(texts, trainer=trainer)
-    tokenizer = Qwen2Tokenizer(
+    # The generic fast tokenizer keeps the pipeline as built; Qwen2Tokenizer would replace
+    # the normalizer with its own (NFC only) on construction and on reload.
+    tokenizer = PreTrainedTokenizerFast(
         tokenizer_object=tok,
         eos_token="<|im_end|>",
         pad_token="<|endoftext|>",
-        unk_token=None,
-        bos_token=None,
+        additional_special_tokens=SPECIAL_TOKENS,
     )
     tokenizer.chat_template = CHAT_TEMPLATE
     return tokenizer

@@ -50,6 +50,9 @@ from coralplan.world.corals import POOL_TARGETS
 log = logging.getLogger("coralplan.planner.pretrain")
 
 LEXICON_PATH = RESOURCES / "pretrain" / "lexicon.yaml"
+# Shares of the text documents: definitions of the behaviours, fixed request sentences,
+# requests composed from verb, focus and manner in several word orders, other plan slots.
+DOCUMENT_KINDS = {"definition": 0.25, "request": 0.25, "composed": 0.35, "other_slots": 0.15}
 CORPUS_COLUMNS = ["doc_id", "kind", "image", "text", "health", "growth_form", "scene"]
 # Camera elevation (degrees, negative looks down) and range (metres) bins of the captions.
 OVERHEAD_BELOW_DEG = -65.0
@@ -200,7 +203,7 @@ def _fill(template: str, words: dict[str, str]) -> str:
 def text_document(rng: np.random.Generator, lex: dict[str, Any]) -> str:
     """One document of inspection language (definition, request or another plan slot)."""
     t = lex["text"]
-    kind = draw(rng, {"definition": 0.35, "request": 0.5, "other_slots": 0.15})
+    kind = draw(rng, DOCUMENT_KINDS)
     if kind == "other_slots":
         template = pick(rng, t["templates"]["other_slots"])
         view = pick(rng, vocab.values("view"))
@@ -216,6 +219,16 @@ def text_document(rng: np.random.Generator, lex: dict[str, Any]) -> str:
         }
         return vary_surface(rng, _fill(template, words), lex)
     prim = pick(rng, vocab.PRIMITIVES)
+    if kind == "composed":
+        words = {
+            "verb": pick(rng, t["verb"][prim]),
+            "focus": pick(rng, t["focus"][prim]),
+            "manner": pick(rng, t["manner"][prim]),
+            "name": pick(rng, t["names"][prim]),
+            "link": pick(rng, t["link"]),
+        }
+        text = _fill(pick(rng, t["templates"]["composed"]), words)
+        return vary_surface(rng, text, lex)
     words = {
         "name": pick(rng, t["names"][prim]),
         "meaning": pick(rng, t["meaning"][prim]),

@@ -68,6 +68,19 @@ def inference_options(config: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
+def heldout_adapter_files(config: Mapping[str, Any]) -> list[str]:
+    """The adapters the diagnostics' held-out phrasings run (full and instruction-only)."""
+    from coralplan.planner.diagnostics import HELDOUT_SETTINGS
+
+    cfg = config["planner"]
+    return [
+        f"{layout.adapter_dir(st, int(sd))}/adapter_model.safetensors"
+        for st in HELDOUT_SETTINGS
+        if st in cfg["settings"]
+        for sd in cfg["seeds"]
+    ]
+
+
 def adapter_name(setting: str, seed: int | str) -> str:
     """A trained model's name (a string seed may be a wildcard, "{seed}")."""
     return f"{setting}-seed{seed}"
@@ -87,7 +100,7 @@ JOB_KEYS = {
     "score": ("eval_splits", "settings", "seeds", "shuffle_seeds"),
     "table": ("eval_splits", "seeds"),
     "counterfactual": (),
-    "diagnostics": ("eval_splits", "compute"),
+    "diagnostics": ("eval_splits", "compute", "seeds", "settings", "constrained", "inference"),
 }
 
 

@@ -58,10 +58,10 @@ caption:
 text:
   # Names (and their synonyms) of the four behaviours.
   names:
-    orbit: [orbit, orbit, circling pass, ring manoeuvre, loop around]
-    patch: [patch, patch, hover close in, station-keeping at short range, near hold]
-    survey: [survey, survey, lawnmower run, straight-line sweep, area pass]
-    top_view: [top-view, top view, overhead hold, nadir hold, bird's-eye station]
+    orbit: [orbit, orbit, circling pass, ring manoeuvre, loop around, circuit, circumnavigation]
+    patch: [patch, patch, hover close in, station-keeping at short range, near hold, close-up hold, spot check]
+    survey: [survey, survey, lawnmower run, straight-line sweep, area pass, transect, traverse]
+    top_view: [top-view, top view, overhead hold, nadir hold, bird's-eye station, plan view, overhead look]
   meaning:
     orbit:
       - travel on a ring around the colony at a constant distance so that every face of it is seen
@@ -116,6 +116,24 @@ text:
       - hover high over {obj} and look down
       - capture the upper surface of {obj} vertically
       - give me a plan view of {obj}
+  # Composed requests (`templates.composed`): a verb phrase of the behaviour, what it is
+  # aimed at and how, in several word orders, so that the words of each behaviour are
+  # met in many combinations and positions, not only inside fixed sentences.
+  verb:
+    orbit: [circle, encircle, circumnavigate, ring, lap, go around, loop round, swing round, wheel around, make a circuit of, travel the perimeter of, revolve around]
+    patch: [zoom in on, close in on, hover next to, hold beside, stop at, come up to, approach, sit next to, station near, hold tight on, edge up to, nose in to]
+    survey: [sweep, scan, traverse, cross, map, transect, fly a line over, run along, cruise over, chart, pass along, strip-map]
+    top_view: [hover above, look down on, hold over, float over, rise above, sit over, station above, peer down at, hang over, frame from above]
+  focus:
+    orbit: [the colony, the whole coral, this coral head, the specimen, our target colony, the big colony, that coral]
+    patch: [the white spot, the lesion, the pale blotch, the bleached area, the blemish, one scar, the damaged bit, the discoloured tissue]
+    survey: [the bottom, the seabed, the floor, the site, the reef strip, the neighbourhood, the surrounding area, the reef line, the ground nearby]
+    top_view: [the colony, the crown of the coral, the top of the specimen, the flat plate, the coral head, the target]
+  manner:
+    orbit: [at a fixed distance, all the way, with the camera fixed on the centre, for a 3d model, so each side is filmed, keeping the same spacing, in one full loop]
+    patch: [at very short range, and keep still, for fine detail, a hand's breadth away, and stay put, without drifting, for a macro shot]
+    survey: [in a straight line, at a steady height, end to end, in one long leg, for a habitat map, covering the width, in parallel lines]
+    top_view: [with the camera straight down, vertically, for a plan view, looking down, for the outline, from overhead, high and steady]
   obj: [the colony, this coral, that colony, the specimen, the coral head, our target, the coral here, it]
   link: ["that calls for the", "the right behaviour is the", "this means a", "so the vehicle flies a", "the answer is the", "use the"]
   ack: ["understood, flying the", "copy, starting the", "roger, doing the", "okay, this is the"]
@@ -132,6 +150,17 @@ text:
       - "{link} {name} if someone says {request}."
       - "Operator: {request}. Pilot: {ack} {name}."
       - "Request: {request}. Behaviour: {name}."
+    composed:
+      - "{verb} {focus} {manner}"
+      - "{manner}, {verb} {focus}"
+      - "could you {verb} {focus}"
+      - "{focus}: {verb} it {manner}"
+      - "next, {verb} {focus}, {manner}"
+      - "pilot, {verb} {focus} now"
+      - "{verb} {focus}. {link} {name}"
+      - "{name} wanted: {verb} {focus} {manner}"
+      - "we should {verb} {focus} {manner}"
+      - "{verb} {focus}"
     other_slots:
       - "A {slot_word} view is called {view_name}."
       - "The priority is {priority_name} when {priority_reason}."

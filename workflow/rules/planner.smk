@@ -312,6 +312,7 @@ rule planner_diagnostics:
         scores=L.PLANNER_SCORES,
         base=P_BASE,
         splits=sorted({L.split_file(s) for s in ["train", "test", *P_SPLITS]}),
+        adapters=PT.heldout_adapter_files(config),
     output:
         multiext(L.table_stem("planner_diagnostics"), ".tex", ".md", ".csv"),
     log:
@@ -332,8 +333,10 @@ rule planner_diagnostics:
             f"--tiny-seed {P_CFG['tiny']['seed']}" if P_CFG["base"] == "tiny" else ""
         ),
         cfg=P_JOB["diagnostics"],
+        adapters_dir=lambda wc: L.ADAPTERS_DIR,
     shell:
         "python -m coralplan.planner --threads {threads} diagnostics --scores {input.scores}"
         " --splits-dir {params.splits_dir} --data-root {params.data_root}"
         " --base-dir {input.base} {params.tiny_seed} --stem {params.stem}"
+        " --adapters-dir {params.adapters_dir}"
         " --config-json {params.cfg:q} > {log} 2>&1"
