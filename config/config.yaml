@@ -190,6 +190,8 @@ planner:
     images: 800
     texts: 2400
     pool_share: 0.2
+    vision_epochs: 6
+    vision_lr: 0.002
     epochs: 8
     lr: 0.002
     batch_size: 16

@@ -556,6 +556,7 @@ def record_for(rec: dict, rng: np.random.Generator, world: World) -> tuple[dict,
     scene, form, background = sample_scene(rng, world, rec, kind, domain, start_view)
     if start_view:
         kind = "start_view"
+    state = grammar.visible_state(kind, scene.elevation, scene.distance, form, rec["health"])
     row = {
         "record_id": rec["record_id"],
         "image": f"images/{rec['record_id']}.png",
@@ -565,12 +566,19 @@ def record_for(rec: dict, rng: np.random.Generator, world: World) -> tuple[dict,
         "target": rec.get("target"),
         "growth_form": form,
         "scene": f"{kind}-{background}",
+        "viewpoint": state["viewpoint"],
+        "range": state["range"],
+        "convention": None,
     }
     if rec["complete"]:
-        plan = grammar.sample_plan(rng, rec["primitive"], rec["health"])
-        text, _tier = grammar.instruction(rng, rec["primitive"], rec["health"], form, plan)
+        convention = grammar.draw_convention(rng)
+        plan = grammar.sample_plan(rng, rec["primitive"], state, convention)
+        text, _tier = grammar.instruction(
+            rng, rec["primitive"], state, plan, convention, wild=source == "wild"
+        )
         row.update(plan)
         row["instruction"] = text
+        row["convention"] = convention
     else:
         row.update({slot: None for slot in vocab.PLAN_SLOTS})
         row["instruction"] = grammar.indeterminate_instruction(rng)
@@ -636,6 +644,9 @@ def generate(data_cfg: dict, out_dir: Path, limit: int | None = None) -> pd.Data
         "target",
         "growth_form",
         "scene",
+        "viewpoint",
+        "range",
+        "convention",
     ]
     return pd.DataFrame(rows, columns=columns)
 

@@ -1,37 +1,38 @@
-"""Paraphrase grammar of operator instructions and the noisy plan-slot model.
+"""Paraphrase grammar of operator instructions and the annotation of the plan slots.
 
-An instruction is assembled as
+The paper's annotation: GPT-4o proposed health and primitive from the image, then
+wrote the instruction and the plan from image + primitive, and two prompt passes
+(an initial and a perturbed prompt) were pooled. Modelled here as:
 
-    [opener] CORE [purpose] [priority cue] [.]
+visible state   what the rendered image shows (`visible_state`): scene kind,
+                elevation and range bins of the camera, growth form, health, and
+                whether a lesion is in view (a close view of a bleached or dead
+                colony);
+intent          from the visible state and the primitive, view, priority and task
+                type follow by fixed rules (`intent`), under one of two pooled
+                conventions that differ in a few mappings (`CONVENTIONS`; each
+                record is annotated under one, drawn with `CONVENTION_SHARE`);
+slip            each of the three slots independently, with probability
+                `SLOT_SLIP`, takes a uniformly drawn other value (an annotator's
+                slip); the instruction is written from the plan after the slip, so
+                its cues never contradict it;
+instruction     [opener] CORE [purpose] [priority cue] [.] with CORE from one of
+                three tiers for the primitive:
+                    explicit   names the behaviour ("orbit the colony", ...);
+                    implicit   only implies it ("inspect the colony from multiple
+                               sides"); a few implicit phrases are shared by two
+                               primitives;
+                    ambiguous  the same generic phrases for every primitive;
+                the purpose clause names the plan's task type, the priority cue its
+                priority (probabilities `PURPOSE_PROB`, `PRIORITY_CUE_PROB`); the two
+                conventions phrase openers and cues differently. Synthetic and
+                pool records use `TIER_PROBS`; wild records (real photographs, where
+                the writer sees a reef picture, not a flown manoeuvre) mostly do not
+                name the behaviour (`WILD_TIER_PROBS`).
 
-CORE is drawn from one of three tiers for the record's reference primitive:
-
-    explicit   (p = 0.25) names the behaviour ("orbit the colony", "run a
-               transect along the reef", "hover directly above ...");
-    implicit   (p = 0.45) only implies it ("inspect the colony from multiple
-               sides", "get a close look at the white patch", "map this reef
-               section"); a few implicit phrases are shared by two primitives
-               ("document the colony thoroughly": orbit or top-view), so even
-               these do not always decide the primitive;
-    ambiguous  (p = 0.30) the same generic phrases for every primitive
-               ("inspect this coral", "take a look at the colony").
-
-Noun phrases name the target generically, by growth form or by health
-("the partly bleached colony"); lesion phrases follow health ("the white
-patch", "the algae-covered area"). The optional purpose clause (p = 0.35)
-hints at the task type, the optional priority cue (p = 0.45) at the priority;
-each cue is the record's own value with probability 0.85, another value
-otherwise.
-
-Plan slots other than the primitive follow from primitive and health with
-noise (`sample_plan`): view from the primitive (orbit: oblique/lateral, patch:
-close-up, survey: wide, top-view: nadir), task type from primitive and health,
-priority from health (bleaching: high, dead: low, healthy: low/medium); each
-slot is replaced by a uniformly drawn other value with probability
-`SLOT_NOISE` = 0.10.
-
-Every draw uses the generator passed in, so a record's text is fixed by its
-seed.
+The rules and rates, with their reasoning, are in config/README.md ("CoralVLM
+plan annotation"). Every draw uses the generator passed in, so a record's text is
+fixed by its seed.
 """
 
 from __future__ import annotations
@@ -41,12 +42,19 @@ import numpy as np
 from coralplan import vocab
 
 TIER_PROBS = {"explicit": 0.25, "implicit": 0.45, "ambiguous": 0.30}
-SLOT_NOISE = 0.10
+WILD_TIER_PROBS = {"explicit": 0.10, "implicit": 0.30, "ambiguous": 0.60}
+SLOT_SLIP = 0.05
 PURPOSE_PROB = 0.35
 PRIORITY_CUE_PROB = 0.45
-CUE_FIDELITY = 0.85
-# A bleaching record's task type is condition assessment with this probability.
-BLEACHED_CONDITION_PROB = 0.3
+CONVENTIONS = ("initial", "perturbed")
+CONVENTION_SHARE = {"initial": 0.5, "perturbed": 0.5}
+# Camera elevation (degrees, negative looks down) and range (metres) bins of the
+# visible state (the pretraining captions use the same bins).
+OVERHEAD_BELOW_DEG = -65.0
+SIDE_ABOVE_DEG = -25.0
+NEAR_BELOW_M = 0.5
+FAR_ABOVE_M = 1.8
+BLEACHED = ("partial_bleaching", "severe_bleaching")
 
 _EXPLICIT = {
     "orbit": [
@@ -89,7 +97,6 @@ _IMPLICIT = {
         "show me the full structure of {target}",
         "collect views all the way round {target}",
         "document {target} thoroughly",
-        "check the condition of {target} in detail",
         "get a good look around {target}",
     ],
     "patch": [
@@ -135,7 +142,10 @@ _AMBIGUOUS = [
     "inspect the coral in front of you",
 ]
 
-_OPENERS = ["", "", "", "Please ", "ROV, ", "Next, ", "Could you ", "Now "]
+_OPENERS = {
+    "initial": ["", "", "", "Please ", "ROV, ", "Next, ", "Could you ", "Now "],
+    "perturbed": ["", "", "Task: ", "Pilot, ", "Okay, ", "Go ahead and ", "Could you "],
+}
 
 _FORM_WORDS = {
     "branching": ["branching coral", "branching colony", "staghorn-like colony"],
@@ -158,36 +168,96 @@ _LESIONS = {
 }
 _AREAS = ["this reef section", "the reef", "the area around {target}", "the reef flat", "the site"]
 _PURPOSE = {
-    "condition_assessment": ["to assess its condition", "to check for bleaching"],
-    "structure_inspection": ["to inspect its structure", "to check its shape"],
-    "reconstruction": ["for a 3D reconstruction", "for a 3D model"],
-    "area_mapping": ["to map the area", "for the habitat map"],
+    "initial": {
+        "condition_assessment": ["to assess its condition", "to check for bleaching"],
+        "structure_inspection": ["to inspect its structure", "to check its shape"],
+        "reconstruction": ["for a 3D reconstruction", "for a 3D model"],
+        "area_mapping": ["to map the area", "for the habitat map"],
+    },
+    "perturbed": {
+        "condition_assessment": ["so we can judge its health", "for a health check"],
+        "structure_inspection": ["so we can check the skeleton", "for a structural check"],
+        "reconstruction": ["so we can model it in 3D", "for photogrammetry"],
+        "area_mapping": ["so we can chart the site", "for the site map"],
+    },
 }
 _PRIORITY = {
-    "high": ["urgently", "as a priority", "right away"],
-    "medium": ["as part of the routine check", "when you get to it today"],
-    "low": ["when there is time", "at low priority", "if time allows"],
+    "initial": {
+        "high": ["urgently", "as a priority", "right away"],
+        "medium": ["as part of the routine check", "when you get to it today"],
+        "low": ["when there is time", "at low priority", "if time allows"],
+    },
+    "perturbed": {
+        "high": ["this is urgent", "top priority", "before anything else"],
+        "medium": ["normal priority", "during today's round"],
+        "low": ["no rush", "whenever convenient", "low priority"],
+    },
 }
 
-# P(view | primitive), P(task type | primitive), P(priority | health).
-_VIEW = {
-    "orbit": {"oblique": 0.7, "lateral": 0.3},
-    "patch": {"close_up": 0.85, "oblique": 0.15},
-    "survey": {"wide": 0.8, "oblique": 0.2},
-    "top_view": {"nadir": 0.9, "oblique": 0.1},
-}
-_TASK = {
-    "orbit": {"reconstruction": 0.55, "structure_inspection": 0.35, "condition_assessment": 0.10},
-    "patch": {"condition_assessment": 0.8, "structure_inspection": 0.2},
-    "survey": {"area_mapping": 0.85, "condition_assessment": 0.15},
-    "top_view": {"structure_inspection": 0.5, "condition_assessment": 0.3, "area_mapping": 0.2},
-}
-_PRIORITY_GIVEN_HEALTH = {
-    "healthy": {"low": 0.5, "medium": 0.4, "high": 0.1},
-    "partial_bleaching": {"high": 0.6, "medium": 0.35, "low": 0.05},
-    "severe_bleaching": {"high": 0.75, "medium": 0.2, "low": 0.05},
-    "dead": {"low": 0.5, "medium": 0.4, "high": 0.1},
-}
+
+def viewpoint_bin(elevation_deg: float) -> str:
+    """Camera elevation bin: above (overhead), oblique or side."""
+    if elevation_deg < OVERHEAD_BELOW_DEG:
+        return "above"
+    return "side" if elevation_deg > SIDE_ABOVE_DEG else "oblique"
+
+
+def range_bin(distance_m: float) -> str:
+    if distance_m < NEAR_BELOW_M:
+        return "near"
+    return "far" if distance_m > FAR_ABOVE_M else "mid"
+
+
+def visible_state(
+    kind: str, elevation_deg: float, distance_m: float, growth_form: str, health: str
+) -> dict[str, str | bool]:
+    """What the record's image shows (the annotator's view of it)."""
+    return {
+        "kind": kind,
+        "viewpoint": viewpoint_bin(elevation_deg),
+        "range": range_bin(distance_m),
+        "growth_form": growth_form,
+        "health": health,
+        "lesion": kind == "close_patch" and health != "healthy",
+    }
+
+
+def intent(primitive: str, state: dict, convention: str) -> dict[str, str]:
+    """View, priority and task type that follow from the visible state and the primitive
+    under one annotation convention (the rules of config/README.md)."""
+    if primitive not in vocab.PRIMITIVES:
+        raise ValueError(f"unknown primitive {primitive!r}")
+    if convention not in CONVENTIONS:
+        raise ValueError(f"unknown annotation convention {convention!r}")
+    health, perturbed = state["health"], convention == "perturbed"
+    # View: the primitive's camera geometry; an orbit is side-on (lateral) when the
+    # image is a side view (initial) or the colony is tall (perturbed), else oblique.
+    if primitive == "orbit":
+        tall = state["growth_form"] in ("columnar", "branching")
+        side = tall if perturbed else state["viewpoint"] == "side"
+        view = "lateral" if side else "oblique"
+    else:
+        view = {"patch": "close_up", "survey": "wide", "top_view": "nadir"}[primitive]
+    # Priority follows health and the lesion in view.
+    if health == "severe_bleaching":
+        priority = "high"
+    elif health == "partial_bleaching":
+        priority = "high" if (perturbed or state["lesion"]) else "medium"
+    elif health == "dead":
+        priority = "medium" if perturbed else "low"
+    else:
+        priority = "low"
+    # Task type: the primitive's purpose, condition assessment where bleaching is seen
+    # (initial: for a top view; perturbed: for an orbit).
+    task = {
+        "orbit": "reconstruction",
+        "patch": "condition_assessment",
+        "survey": "area_mapping",
+        "top_view": "structure_inspection",
+    }[primitive]
+    if health in BLEACHED and primitive == ("orbit" if perturbed else "top_view"):
+        task = "condition_assessment"
+    return {"view": view, "priority": priority, "task_type": task}
 
 
 def pick(rng: np.random.Generator, options):
@@ -202,31 +272,33 @@ def draw(rng: np.random.Generator, dist: dict[str, float]) -> str:
     return keys[int(rng.choice(len(keys), p=p / p.sum()))]
 
 
-def _noisy(rng: np.random.Generator, field: str, value: str, noise: float) -> str:
-    if rng.random() < noise:
-        others = [v for v in vocab.values(field) if v != value]
-        return pick(rng, others)
+def _slip(rng: np.random.Generator, field: str, value: str, rate: float) -> str:
+    if rng.random() < rate:
+        return pick(rng, [v for v in vocab.values(field) if v != value])
     return value
 
 
 def sample_plan(
-    rng: np.random.Generator, primitive: str, health: str, noise: float = SLOT_NOISE
+    rng: np.random.Generator,
+    primitive: str,
+    state: dict,
+    convention: str,
+    slip: float = SLOT_SLIP,
 ) -> dict[str, str]:
-    """The reference plan: the primitive plus view, priority and task type."""
-    if primitive not in vocab.PRIMITIVES:
-        raise ValueError(f"unknown primitive {primitive!r}")
-    task = draw(rng, _TASK[primitive])
-    if (
-        health in ("partial_bleaching", "severe_bleaching")
-        and rng.random() < BLEACHED_CONDITION_PROB
-    ):
-        task = "condition_assessment"
+    """The reference plan: the primitive plus the intent's slots, each slipping with
+    probability `slip`."""
+    planned = intent(primitive, state, convention)
     return {
         "primitive": primitive,
-        "view": _noisy(rng, "view", draw(rng, _VIEW[primitive]), noise),
-        "priority": _noisy(rng, "priority", draw(rng, _PRIORITY_GIVEN_HEALTH[health]), noise),
-        "task_type": _noisy(rng, "task_type", task, noise),
+        **{
+            slot: _slip(rng, slot, planned[slot], slip)
+            for slot in ("view", "priority", "task_type")
+        },
     }
+
+
+def draw_convention(rng: np.random.Generator) -> str:
+    return draw(rng, CONVENTION_SHARE)
 
 
 def _target_phrase(rng: np.random.Generator, growth_form: str, health: str) -> str:
@@ -241,34 +313,30 @@ def _target_phrase(rng: np.random.Generator, growth_form: str, health: str) -> s
 def instruction(
     rng: np.random.Generator,
     primitive: str,
-    health: str,
-    growth_form: str,
-    plan: dict[str, str] | None = None,
+    state: dict,
+    plan: dict[str, str],
+    convention: str,
+    wild: bool = False,
 ) -> tuple[str, str]:
-    """An operator instruction for the record; returns (text, tier)."""
-    tier = draw(rng, TIER_PROBS)
+    """An operator instruction written from the record's plan; returns (text, tier)."""
+    tier = draw(rng, WILD_TIER_PROBS if wild else TIER_PROBS)
     if tier == "explicit":
         core = pick(rng, _EXPLICIT[primitive])
     elif tier == "implicit":
         core = pick(rng, _IMPLICIT[primitive])
     else:
         core = pick(rng, _AMBIGUOUS)
-    target = _target_phrase(rng, growth_form, health)
+    health = state["health"]
+    target = _target_phrase(rng, state["growth_form"], health)
     core = core.replace("{area}", pick(rng, _AREAS))
     core = core.replace("{lesion}", pick(rng, _LESIONS[health]))
     core = core.replace("{target}", target)
     parts = [core]
-    if plan is not None and rng.random() < PURPOSE_PROB:
-        task = plan["task_type"]
-        if rng.random() > CUE_FIDELITY:
-            task = pick(rng, [t for t in _PURPOSE if t != task])
-        parts.append(pick(rng, _PURPOSE[task]))
-    if plan is not None and rng.random() < PRIORITY_CUE_PROB:
-        prio = plan["priority"]
-        if rng.random() > CUE_FIDELITY:
-            prio = pick(rng, [p for p in _PRIORITY if p != prio])
-        parts.append(pick(rng, _PRIORITY[prio]))
-    opener = pick(rng, _OPENERS)
+    if rng.random() < PURPOSE_PROB:
+        parts.append(pick(rng, _PURPOSE[convention][plan["task_type"]]))
+    if rng.random() < PRIORITY_CUE_PROB:
+        parts.append(pick(rng, _PRIORITY[convention][plan["priority"]]))
+    opener = pick(rng, _OPENERS[convention])
     text = " ".join(parts)
     first = text[0] if text.startswith("I ") else (text[0].lower() if opener else text[0].upper())
     text = opener + first + text[1:]

@@ -33,6 +33,9 @@ RECORD_COLUMNS = (
     "target",
     "growth_form",
     "scene",
+    "viewpoint",
+    "range",
+    "convention",
 )
 REQUIRED_SLOTS = ("health", "instruction", *vocab.PLAN_SLOTS)
 SOURCES = tuple(vocab.values("source"))

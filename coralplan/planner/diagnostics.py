@@ -4,16 +4,17 @@ Three parts, one table:
 
 per-slot accuracy   every Table I family and split, mean over seeds (shuffles averaged
                     within a seed first, as Table I), from `scores.parquet`'s `acc_{slot}`;
-Exact ceiling       what the generator's own plan model allows (`coralplan.data.grammar`):
-                    given the record's primitive and health, view, priority and task type
-                    are independent draws, each replaced by a uniform other value with
-                    probability SLOT_NOISE; the best any planner can do is the mode of each
-                    slot's distribution. With the instruction's cues (a priority cue with
-                    probability PRIORITY_CUE_PROB and a purpose clause, i.e. a task-type
-                    cue, with PURPOSE_PROB, each naming the record's own value with
-                    probability CUE_FIDELITY) the Bayes decision reads the cue when present.
-                    Both ceilings assume the primitive is known; averaged over the split's
-                    (primitive, health) records;
+Exact ceiling       what the generator's own annotation model allows (`coralplan.data.
+                    grammar`): given the record's primitive and visible state, view,
+                    priority and task type follow the rules of one of two pooled
+                    conventions, each slot slipping to a uniform other value with
+                    probability SLOT_SLIP; the best any planner can do is the mode of each
+                    slot's distribution (conventions pooled, or the record's own when
+                    "convention known"). With the instruction's cues (a priority cue with
+                    probability PRIORITY_CUE_PROB, a purpose clause with PURPOSE_PROB, both
+                    naming the plan's own value) the Bayes decision reads the cue when
+                    present. All assume the primitive is known; averaged over the split's
+                    records (none for a release, which has no visible-state columns);
 linear probe        logistic regression (scikit-learn, fixed seed) on the frozen vision
                     tower's mean-pooled features, fit on the training split and scored on
                     the synthetic test split, for health and primitive, for the base and
@@ -59,62 +60,79 @@ HELDOUT_SETTINGS = ("full", "instruction_only")
 
 # ------------------------------------------------------------ Exact ceiling
 
-
-def _noisy(dist: dict[str, float], slot: str, noise: float) -> dict[str, float]:
-    """The slot's distribution after `grammar._noisy`: keep w.p. 1-noise, else a uniform
-    other value."""
-    values = vocab.values(slot)
-    k = len(values)
-    return {
-        v: (1 - noise) * dist.get(v, 0.0)
-        + noise * sum(p for u, p in dist.items() if u != v) / (k - 1)
-        for v in values
-    }
+STATE_COLUMNS = ("scene", "viewpoint", "range", "growth_form", "health", "convention")
+CEILINGS = (
+    ("no cues", False, False),
+    ("with cues", True, False),
+    ("with cues, convention known", True, True),
+)
 
 
-def slot_distributions(primitive: str, health: str) -> dict[str, dict[str, float]]:
-    """P(slot value | primitive, health) of `grammar.sample_plan`, noise included."""
-    task = dict(grammar._TASK[primitive])
-    if health in ("partial_bleaching", "severe_bleaching"):
-        # sample_plan overrides the task with condition assessment w.p. 0.3 here.
-        override = grammar.BLEACHED_CONDITION_PROB
-        task = {k: (1 - override) * v for k, v in task.items()}
-        task["condition_assessment"] = task.get("condition_assessment", 0.0) + override
-    noise = grammar.SLOT_NOISE
-    return {
-        "view": _noisy(grammar._VIEW[primitive], "view", noise),
-        "priority": _noisy(grammar._PRIORITY_GIVEN_HEALTH[health], "priority", noise),
-        "task_type": _noisy(task, "task_type", noise),
-    }
+def _slipped(value: str, slot: str, slip: float) -> dict[str, float]:
+    """The slot's distribution after `grammar._slip`: the intent's value w.p. 1-slip, else
+    a uniform other value."""
+    others = len(vocab.values(slot)) - 1
+    return {v: (1 - slip) if v == value else slip / others for v in vocab.values(slot)}
 
 
-def _with_cue(dist: dict[str, float], cue_prob: float, fidelity: float) -> float:
-    """Best accuracy when a cue (the true value w.p. fidelity, else a uniform other) is
-    seen with probability cue_prob."""
-    values = list(dist)
-    k = len(values)
-    seen = sum(
-        max(dist[v] * (fidelity if c == v else (1 - fidelity) / (k - 1)) for v in values)
-        for c in values
-    )
-    return cue_prob * seen + (1 - cue_prob) * max(dist.values())
-
-
-def slot_ceilings(primitive: str, health: str, with_cues: bool) -> dict[str, float]:
-    dists = slot_distributions(primitive, health)
-    out = {slot: max(d.values()) for slot, d in dists.items()}
-    if with_cues:
-        fid = grammar.CUE_FIDELITY
-        out["priority"] = _with_cue(dists["priority"], grammar.PRIORITY_CUE_PROB, fid)
-        out["task_type"] = _with_cue(dists["task_type"], grammar.PURPOSE_PROB, fid)
+def slot_distributions(
+    primitive: str, state: dict, convention: str | None = None
+) -> dict[str, dict[str, float]]:
+    """P(slot value | primitive, visible state[, convention]) of `grammar.sample_plan`, slip
+    included; convention None pools both conventions by `grammar.CONVENTION_SHARE`."""
+    shares = grammar.CONVENTION_SHARE if convention is None else {convention: 1.0}
+    total = sum(shares.values())
+    out: dict[str, dict[str, float]] = {}
+    for conv, share in shares.items():
+        planned = grammar.intent(primitive, state, conv)
+        for slot, value in planned.items():
+            dist = out.setdefault(slot, dict.fromkeys(vocab.values(slot), 0.0))
+            for v, p in _slipped(value, slot, grammar.SLOT_SLIP).items():
+                dist[v] += share / total * p
     return out
 
 
-def exact_ceiling(references: pd.DataFrame, with_cues: bool) -> dict[str, float]:
-    """Mean per-slot and Exact ceilings over the records' (primitive, health)."""
+def slot_ceilings(
+    primitive: str, state: dict, with_cues: bool, convention: str | None = None
+) -> dict[str, float]:
+    """Best accuracy per slot when the primitive (and the visible state) is known. A cue
+    names the plan's own value (the instruction is written from the plan), so with cues
+    a slot is right whenever its cue is present, else the mode."""
+    dists = slot_distributions(primitive, state, convention)
+    out = {slot: max(d.values()) for slot, d in dists.items()}
+    if with_cues:
+        for slot, prob in (
+            ("priority", grammar.PRIORITY_CUE_PROB),
+            ("task_type", grammar.PURPOSE_PROB),
+        ):
+            out[slot] = prob + (1 - prob) * out[slot]
+    return out
+
+
+def record_state(row) -> dict:
+    """The visible state of one record from its generator columns."""
+    kind = str(row["scene"]).split("-")[0]
+    return {
+        "kind": kind,
+        "viewpoint": row["viewpoint"],
+        "range": row["range"],
+        "growth_form": row["growth_form"],
+        "health": row["health"],
+        "lesion": kind == "close_patch" and row["health"] != "healthy",
+    }
+
+
+def exact_ceiling(
+    references: pd.DataFrame, with_cues: bool, convention_known: bool = False
+) -> dict[str, float] | None:
+    """Mean per-slot and Exact ceilings over the records (None for records without the
+    generator's state columns, e.g. a release)."""
+    if any(c not in references or references[c].isna().any() for c in STATE_COLUMNS):
+        return None
     rows = []
-    for prim, health in zip(references["primitive"], references["health"], strict=True):
-        c = slot_ceilings(prim, health, with_cues)
+    for _, row in references.iterrows():
+        conv = row["convention"] if convention_known else None
+        c = slot_ceilings(row["primitive"], record_state(row), with_cues, conv)
         rows.append({**c, "exact": math.prod(c.values())})
     return pd.DataFrame(rows).mean().to_dict()
 
@@ -309,9 +327,10 @@ def diagnostics_table(
             "Planner diagnostics (beyond the paper). Per-slot accuracy (%) of every setting "
             "and split (mean over seeds; a rejected parse is wrong on every slot); the Exact "
             "ceiling (%) the CoralVLM generator's own plan model allows when the primitive "
-            "is known (mode of each slot given primitive and health, slot noise "
-            f"{grammar.SLOT_NOISE}; with cues: the instruction's priority and purpose cues "
-            "read when present); linear probes (%, 95 % bootstrap interval) of the frozen "
+            "and the image's visible state are known (mode of each slot under the pooled "
+            f"conventions, slip {grammar.SLOT_SLIP}; with cues: the instruction's priority "
+            "and purpose cues read when present; convention known: the record's own "
+            "convention's mode); linear probes (%, 95 % bootstrap interval) of the frozen "
             "vision features and of raw colour statistics, fit on train, scored on the "
             "synthetic test split; primitive accuracy (%) on held-out operator phrasings."
         ),
@@ -332,9 +351,11 @@ def diagnostics_table(
         cells = [fmt_num(getattr(r, s)) for s in vocab.PLAN_SLOTS]
         split = SPLIT_LABELS.get(r.split, r.split)
         table.add("accuracy", labels.get(r.family, r.family), split, *cells, "", "")
-    table.section("Exact ceiling of the generator's slot-noise model (primitive known)")
+    table.section("Exact ceiling of the generator's annotation model (primitive known)")
     for variant, by_split in ceilings.items():
         for split, c in by_split.items():
+            if c is None:
+                continue
             cells = [fmt_num(100 * c[s]) for s in ("view", "priority", "task_type")]
             split = SPLIT_LABELS.get(split, split)
             table.add("ceiling", variant, split, "100.0", *cells, fmt_num(100 * c["exact"]), "")
@@ -421,8 +442,8 @@ def write_diagnostics(
     splits = cfg["eval_splits"]
     refs = {s: scorable(read_split(layout.split_file(s, splits_dir))) for s in splits}
     ceilings = {
-        name: {s: exact_ceiling(refs[s], with_cues) for s in splits}
-        for name, with_cues in (("no cues", False), ("with cues", True))
+        name: {s: exact_ceiling(refs[s], cues, known) for s in splits}
+        for name, cues, known in CEILINGS
     }
     device, dtype = M.resolve_compute(cfg.get("compute"))
     base, processor = M.load_base(base_dir, dtype=dtype, device=device)

@@ -39,13 +39,12 @@ import yaml
 
 from coralplan import vocab
 from coralplan.data.generator import SCENE_KINDS, sample_scene, write_png
-from coralplan.data.grammar import draw, pick
+from coralplan.data.grammar import draw, pick, range_bin, viewpoint_bin
 from coralplan.data.render import World
 from coralplan.io import write_parquet
 from coralplan.layout import RESOURCES
 from coralplan.planner.data import load_image
-from coralplan.planner.train import optimiser_step
-from coralplan.world.corals import POOL_TARGETS
+from coralplan.world.corals import GROWTH_FORMS, POOL_TARGETS
 
 log = logging.getLogger("coralplan.planner.pretrain")
 
@@ -53,12 +52,27 @@ LEXICON_PATH = RESOURCES / "pretrain" / "lexicon.yaml"
 # Shares of the text documents: definitions of the behaviours, fixed request sentences,
 # requests composed from verb, focus and manner in several word orders, other plan slots.
 DOCUMENT_KINDS = {"definition": 0.25, "request": 0.25, "composed": 0.35, "other_slots": 0.15}
-CORPUS_COLUMNS = ["doc_id", "kind", "image", "text", "health", "growth_form", "scene"]
-# Camera elevation (degrees, negative looks down) and range (metres) bins of the captions.
-OVERHEAD_BELOW_DEG = -65.0
-SIDE_ABOVE_DEG = -25.0
-NEAR_BELOW_M = 0.5
-FAR_ABOVE_M = 1.8
+CORPUS_COLUMNS = [
+    "doc_id",
+    "kind",
+    "image",
+    "text",
+    "health",
+    "growth_form",
+    "scene",
+    "viewpoint",
+    "range",
+]
+# Scene attributes the vision stage predicts from the pooled vision output, their classes.
+ATTRIBUTES = {
+    "health": list(vocab.HEALTH),
+    "growth_form": list(GROWTH_FORMS),
+    "scene_kind": list(SCENE_KINDS),
+    "background": ["sand", "reef", "pool"],
+    "viewpoint": ["above", "oblique", "side"],
+    "range": ["near", "mid", "far"],
+    "lesion": ["no", "yes"],
+}
 
 
 @functools.cache
@@ -83,18 +97,6 @@ def vary_surface(rng: np.random.Generator, text: str, lex: dict[str, Any]) -> st
 
 
 # ------------------------------------------------------------------ captions
-
-
-def viewpoint_bin(elevation_deg: float) -> str:
-    if elevation_deg < OVERHEAD_BELOW_DEG:
-        return "above"
-    return "side" if elevation_deg > SIDE_ABOVE_DEG else "oblique"
-
-
-def range_bin(distance_m: float) -> str:
-    if distance_m < NEAR_BELOW_M:
-        return "near"
-    return "far" if distance_m > FAR_ABOVE_M else "mid"
 
 
 def caption(
@@ -185,6 +187,8 @@ def render_images(cfg: dict[str, Any], out_dir: str | Path) -> pd.DataFrame:
                     "health": rec["health"],
                     "growth_form": form,
                     "scene": f"{rec['kind']}-{background}",
+                    "viewpoint": viewpoint_bin(scene.elevation),
+                    "range": range_bin(scene.distance),
                 }
             )
     log.info("rendered %d pretraining images in %.1f s", len(rows), time.perf_counter() - t0)
@@ -275,14 +279,158 @@ def caption_prompt(tokenizer) -> str:
     return tokenizer.apply_chat_template(messages, tokenize=False, add_generation_prompt=True)
 
 
+# ------------------------------------------------------------ vision stage
+
+
+def scene_attributes(captions: pd.DataFrame) -> dict[str, np.ndarray]:
+    """Class index of every caption image for each attribute the renderer knows (what the
+    caption says): health, growth form, scene kind, background, viewpoint and range bins,
+    and whether a lesion sentence was written (close view of a bleached or dead colony)."""
+    kind = captions["scene"].str.split("-").str[0]
+    background = captions["scene"].str.split("-").str[1]
+    lesion = (kind == "close_patch") & captions["health"].isin(
+        list(load_lexicon()["caption"]["lesion"])
+    )
+    values = {
+        "health": captions["health"],
+        "growth_form": captions["growth_form"],
+        "scene_kind": kind,
+        "background": background,
+        "viewpoint": captions["viewpoint"],
+        "range": captions["range"],
+        "lesion": lesion.map({False: "no", True: "yes"}),
+    }
+    out = {}
+    for name, column in values.items():
+        classes = ATTRIBUTES[name]
+        bad = sorted(set(column) - set(classes))
+        if bad:
+            raise ValueError(f"pretraining corpus: unknown {name} value(s) {bad}")
+        out[name] = np.array([classes.index(v) for v in column])
+    return out
+
+
+def augment(rng: np.random.Generator, image: np.ndarray) -> np.ndarray:
+    """Crop, flip, colour and water augmentation of one uint8 image (same size out): a
+    random square crop of 70-100 % of the side resized back, a horizontal flip, channel
+    gains and brightness, a blend towards a random water veil, and sensor noise."""
+    from PIL import Image
+
+    side = image.shape[0]
+    crop = int(round(side * rng.uniform(0.7, 1.0)))
+    top, left = (int(rng.integers(0, side - crop + 1)) for _ in range(2))
+    out = image[top : top + crop, left : left + crop]
+    if crop != side:
+        out = np.asarray(Image.fromarray(out).resize((side, side), Image.Resampling.BILINEAR))
+    if rng.random() < 0.5:
+        out = out[:, ::-1]
+    x = out.astype(np.float32) * rng.uniform(0.92, 1.08, 3) * rng.uniform(0.8, 1.2)
+    if rng.random() < 0.5:
+        veil = rng.uniform([0.05, 0.25, 0.25], [0.3, 0.6, 0.6]) * 255
+        a = rng.uniform(0.0, 0.35)
+        x = (1 - a) * x + a * veil
+    x += rng.normal(0, rng.uniform(0, 4), x.shape)
+    return np.clip(np.round(x), 0, 255).astype(np.uint8)
+
+
+def pooled_vision(model, pixel_values, grid_thw):
+    """Mean over image tokens of the vision tower's merged output, (images, hidden)."""
+    import torch
+
+    out = model.get_image_features(pixel_values, grid_thw, return_dict=True)
+    return torch.stack([f.mean(dim=0) for f in out.pooler_output])
+
+
+def attribute_heads(model):
+    """One linear head per scene attribute on the pooled vision output (discarded after
+    pretraining: the base keeps only what they taught the vision tower)."""
+    import torch
+
+    hidden = model.config.vision_config.out_hidden_size
+    return torch.nn.ModuleDict(
+        {name: torch.nn.Linear(hidden, len(classes)) for name, classes in ATTRIBUTES.items()}
+    )
+
+
+def attribute_loss(heads, pooled, labels: dict, idx):
+    import torch
+
+    losses = [
+        torch.nn.functional.cross_entropy(head(pooled), torch.as_tensor(labels[name][idx]))
+        for name, head in heads.items()
+    ]
+    return torch.stack(losses).mean()
+
+
+def vision_stage(model, processor, images, labels, heads, cfg: dict) -> dict:
+    """Train the vision tower (and the heads) to predict the scene attributes of augmented
+    renders: a direct image signal the caption loss does not give."""
+    import torch
+
+    epochs, batch = int(cfg["vision_epochs"]), int(cfg["batch_size"])
+    if epochs == 0:
+        return {"vision_steps": 0}
+    rng = np.random.default_rng([int(cfg["seed"]), 25])
+    params = [*model.model.visual.parameters(), *heads.parameters()]
+    total = epochs * math.ceil(len(images) / batch)
+    optim = torch.optim.AdamW(params, lr=float(cfg["vision_lr"]), weight_decay=0.0)
+    sched = _schedule(optim, total)
+    model.train()
+    losses, t0, step = [], time.perf_counter(), 0
+    for _ in range(epochs):
+        order = rng.permutation(len(images))
+        for first in range(0, len(order), batch):
+            idx = order[first : first + batch]
+            vis = processor.pixels([augment(rng, images[i]) for i in idx])
+            pooled = pooled_vision(model, vis["pixel_values"], vis["image_grid_thw"])
+            loss = attribute_loss(heads, pooled, labels, idx)
+            optim.zero_grad(set_to_none=True)
+            loss.backward()
+            optim.step()
+            sched.step()
+            losses.append(loss.item())
+            step += 1
+            if step % int(cfg["log_every"]) == 0 or step == total:
+                log.info(
+                    "vision step %d/%d attribute loss %.4f (%.1f s)",
+                    step,
+                    total,
+                    losses[-1],
+                    time.perf_counter() - t0,
+                )
+    return {
+        "vision_steps": step,
+        "vision_seconds": round(time.perf_counter() - t0, 3),
+        "attribute_first_loss": losses[0],
+        "attribute_final_loss": float(np.mean(losses[-10:])),
+    }
+
+
+def _schedule(optim, total: int):
+    """Linear warm-up over the first 5 % of steps, then linear decay to zero."""
+    import torch
+
+    warmup = max(1, total // 20)
+    return torch.optim.lr_scheduler.LambdaLR(
+        optim, lambda s: min((s + 1) / warmup, max(0.0, (total - s) / max(total - warmup, 1)))
+    )
+
+
 def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg: dict) -> dict:
-    """Train every weight of `model` on the corpus's caption and text objectives."""
+    """Train every weight of `model`: first the vision tower on the scene attributes of
+    augmented renders (`vision_stage`), then everything on the caption and text
+    objectives, the attribute loss kept on the caption batches so the captioner does not
+    wash the features out."""
     import torch  # here, not at module top: it takes seconds and every planner command imports us
 
     captions = corpus[corpus["kind"] == "caption"].reset_index(drop=True)
     texts = corpus[corpus["kind"] == "text"].reset_index(drop=True)
     prompt = caption_prompt(processor.tokenizer)
     images = [load_image(Path(root) / rel) for rel in captions["image"]]
+    labels = scene_attributes(captions)
+    torch.manual_seed(int(cfg["seed"]))
+    heads = attribute_heads(model)
+    vision_summary = vision_stage(model, processor, images, labels, heads, cfg)
     # Pixel patches of every image, computed once (the processor is deterministic).
     pixels, grids = [], []
     for first in range(0, len(images), 64):
@@ -305,11 +453,10 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
     total = per_epoch * int(cfg["epochs"])
     for param in model.parameters():
         param.requires_grad_(True)
-    optim = torch.optim.AdamW(model.parameters(), lr=float(cfg["lr"]), weight_decay=0.0)
-    warmup = max(1, total // 20)
-    sched = torch.optim.lr_scheduler.LambdaLR(
-        optim, lambda s: min((s + 1) / warmup, max(0.0, (total - s) / max(total - warmup, 1)))
+    optim = torch.optim.AdamW(
+        [*model.parameters(), *heads.parameters()], lr=float(cfg["lr"]), weight_decay=0.0
     )
+    sched = _schedule(optim, total)
     model.train()
     step, t0, losses = 0, time.perf_counter(), {"caption": [], "text": []}
     for _ in range(int(cfg["epochs"])):
@@ -323,9 +470,17 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
                 inputs = processor.collate([cap_examples[i] for i in idx], with_labels=True)
                 inputs["pixel_values"] = torch.cat([pixels[i] for i in idx])
                 inputs["image_grid_thw"] = torch.stack([grids[i] for i in idx])
+                loss = model(**inputs).loss
+                pooled = pooled_vision(model, inputs["pixel_values"], inputs["image_grid_thw"])
+                loss = loss + attribute_loss(heads, pooled, labels, idx)
             else:
                 inputs = processor.collate([txt_examples[i] for i in idx], with_labels=True)
-            losses[kind].append(optimiser_step(model, optim, sched, inputs))
+                loss = model(**inputs).loss
+            optim.zero_grad(set_to_none=True)
+            loss.backward()
+            optim.step()
+            sched.step()
+            losses[kind].append(loss.item())
             step += 1
             if step % int(cfg["log_every"]) == 0 or step == total:
                 log.info(
@@ -338,6 +493,7 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
                 )
     model.eval()
     return {
+        **vision_summary,
         "steps": step,
         "seconds": round(time.perf_counter() - t0, 3),
         "caption_records": len(cap_examples),

@@ -10,7 +10,15 @@ from coralplan.workflow import provenance_keys
 
 # planner.pretrain keys that decide the corpus (rendering, text) and the training.
 PRETRAIN_DATA_KEYS = ("seed", "images", "texts", "pool_share")
-PRETRAIN_TRAIN_KEYS = ("seed", "epochs", "lr", "batch_size", "log_every")
+PRETRAIN_TRAIN_KEYS = (
+    "seed",
+    "vision_epochs",
+    "vision_lr",
+    "epochs",
+    "lr",
+    "batch_size",
+    "log_every",
+)
 RULE_MODELS = ("majority", "keyword")
 
 

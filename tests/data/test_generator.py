@@ -157,8 +157,9 @@ def test_words_inform_but_do_not_decide_the_primitive():
     for i in range(3000):
         prim = vocab.PRIMITIVES[i % 4]
         health = vocab.HEALTH[(i // 4) % 4]
-        plan = grammar.sample_plan(rng, prim, health)
-        text, _ = grammar.instruction(rng, prim, health, "massive", plan)
+        state = grammar.visible_state("lone_colony", -30.0, 1.0, "massive", health)
+        plan = grammar.sample_plan(rng, prim, state, "initial")
+        text, _ = grammar.instruction(rng, prim, state, plan, "initial")
         core = text.split(" to ")[0].split(" for ")[0]
         texts.setdefault(core, Counter())[prim] += 1
     # Best possible accuracy from the words alone: majority primitive per text.

@@ -51,7 +51,9 @@ def test_heldout_pairs_use_images_of_the_phrasings_primitive():
     assert pairs.equals(D.heldout_pairs(test))
     n = sum(len(v) for v in D.heldout_phrasings().values())
     assert len(pairs) == n * D.HELDOUT_IMAGES
-    assert all(img.split("/")[1].startswith(p) for img, p in zip(pairs.image, pairs.primitive))
+    assert all(
+        img.split("/")[1].startswith(p) for img, p in zip(pairs.image, pairs.primitive, strict=True)
+    )
 
 
 def test_colour_statistics_and_bootstrap_intervals():

@@ -22,6 +22,8 @@ CFG = {
     "texts": 40,
     "pool_share": 0.25,
     "image_size": 56,
+    "vision_epochs": 2,
+    "vision_lr": 0.003,
     "epochs": 3,
     "lr": 0.003,
     "batch_size": 4,
