@@ -20,8 +20,16 @@ Nothing is read from the CoralVLM records: the corpus cannot contain a
 validation or test record or image, and its templates are not the CoralVLM
 grammar's (`coralplan.data.grammar`). The tokenizer is trained on this corpus
 plus the interface text (prompt and plan serialisation, `model.interface_texts`).
-Objectives: caption (image + a fixed question -> caption; loss on the caption)
-and language modelling of the text documents (loss on every token).
+Objectives, in order:
+vision    linear heads on the mean-pooled vision output predict the renderer's own
+          scene attributes (`ATTRIBUTES`: health, growth form, scene kind,
+          background, viewpoint and range bins, lesion) of augmented renders (crop,
+          flip, colour, water veil, noise): a direct image signal. Captioning alone
+          gives the vision tower almost none (a template of which few words depend
+          on the image, through a language model trained at the same time);
+caption   image + a fixed question -> caption (loss on the caption), with the
+          attribute loss kept on the same batches;
+text      language modelling of the text documents (loss on every token).
 """
 
 from __future__ import annotations
