@@ -181,10 +181,13 @@ planner:
     initializer_range: 0.1 # 0.02 does not learn under LoRA alone
   # Pretraining of the tiny base on a corpus of its own (captioned renders from
   # its own seed, inspection text from resources/pretrain/lexicon.yaml; no
-  # CoralVLM record). Epochs sized to the 2-minute budget on 2 idle cores: one
-  # pass (200 steps of 16) took 9.7 s of training, 17.7 s for the whole job
-  # (2026-12-15, load 1), so 8 passes stay under 2 min. lr is an assumption (a
-  # common value for small transformers trained from scratch).
+  # CoralVLM record). Sized to the 4-minute budget of the stage on 2 idle cores,
+  # estimated from CPU time measured on one thread of a loaded machine
+  # (2026-12-17): a vision step (16 augmented renders) 0.15 s, a caption step
+  # 0.35 s, a text step 0.125 s, so 6 vision passes (300 steps, ~45 s) and 5
+  # caption/text passes (1000 steps, ~180 s) are ~3.8 min of one core, ~2.5 min
+  # on two, plus ~0.5 min to render the corpus. lr is an assumption (a common
+  # value for small transformers trained from scratch).
   pretrain:
     seed: 4242
     images: 800
@@ -192,7 +195,7 @@ planner:
     pool_share: 0.2
     vision_epochs: 6
     vision_lr: 0.002
-    epochs: 8
+    epochs: 5
     lr: 0.002
     batch_size: 16
     log_every: 50

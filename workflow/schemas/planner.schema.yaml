@@ -41,7 +41,7 @@ properties:
       images: {type: integer, minimum: 1, default: 800, description: rendered and captioned scenes}
       texts: {type: integer, minimum: 1, default: 2400, description: text documents (definitions, requests, plan-slot sentences)}
       pool_share: {type: number, minimum: 0, maximum: 1, default: 0.2, description: share of scenes set in the pool with a pool target (the rest on the seabed)}
-      epochs: {type: integer, minimum: 0, default: 8, description: passes over captions and text (0 keeps the random init)}
+      epochs: {type: integer, minimum: 0, default: 5, description: passes over captions and text (0 keeps the random init)}
       lr: {type: number, exclusiveMinimum: 0, default: 0.002, description: AdamW learning rate (5% warm-up, linear decay to 0)}
       vision_epochs: {type: integer, minimum: 0, default: 6, description: passes of the vision stage over the augmented renders (scene-attribute heads on the pooled vision output; 0 skips it)}
       vision_lr: {type: number, exclusiveMinimum: 0, default: 0.002, description: AdamW learning rate of the vision stage (5% warm-up, linear decay to 0)}
