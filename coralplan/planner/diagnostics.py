@@ -231,7 +231,7 @@ def linear_probes(
                     "majority": majority,
                 }
             )
-        for name in bases:
+        for name in [b for b in bases if b != "random-init"]:  # the base against the rest
             for other in correct:
                 if other == name:
                     continue
