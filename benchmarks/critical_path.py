@@ -147,7 +147,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--top", type=int, default=12, help="stages listed")
     args = ap.parse_args(argv)
     if not (args.run_dir / ".snakemake" / "metadata").is_dir():
-        print(f"no .snakemake/metadata under {args.run_dir}: run snakemake there first", file=sys.stderr)
+        print(
+            f"no .snakemake/metadata under {args.run_dir}: run snakemake there first",
+            file=sys.stderr,
+        )
         return 1
     jobs = read_jobs(args.run_dir)
     if not jobs:
@@ -156,7 +159,9 @@ def main(argv: list[str] | None = None) -> int:
     matched = attach_benchmarks(jobs, args.run_dir)
     s = summary(jobs, args.cores)
     print(f"jobs: {len(jobs)} ({matched} with a benchmark file's CPU time)")
-    print(f"makespan: {s['makespan_s']:.0f} s; job wall sum {s['job_wall_s']:.0f} s; job core-seconds {s['job_core_s']:.0f}")
+    print(
+        f"makespan: {s['makespan_s']:.0f} s; job wall sum {s['job_wall_s']:.0f} s; job core-seconds {s['job_core_s']:.0f}"
+    )
     print(
         f"on {args.cores} cores: packing efficiency {s['packing']:.0%}; floor {s['floor_s']:.0f} s "
         f"(longest chain {s['chain_s']:.0f} s, core-seconds / cores {s['job_core_s'] / args.cores:.0f} s)"

@@ -4,101 +4,135 @@ Three parts, one table:
 
 per-slot accuracy   every Table I family and split, mean over seeds (shuffles averaged
                     within a seed first, as Table I), from `scores.parquet`'s `acc_{slot}`;
-Exact ceiling       what the generator's own plan model allows (`coralplan.data.grammar`):
-                    given the record's primitive and health, view, priority and task type
-                    are independent draws, each replaced by a uniform other value with
-                    probability SLOT_NOISE; the best any planner can do is the mode of each
-                    slot's distribution. With the instruction's cues (a priority cue with
-                    probability PRIORITY_CUE_PROB and a purpose clause, i.e. a task-type
-                    cue, with PURPOSE_PROB, each naming the record's own value with
-                    probability CUE_FIDELITY) the Bayes decision reads the cue when present.
-                    Both ceilings assume the primitive is known; averaged over the split's
-                    (primitive, health) records;
+Exact ceiling       what the generator's own annotation model allows (`coralplan.data.
+                    grammar`): given the record's primitive and visible state, view,
+                    priority and task type follow the rules of one of two pooled
+                    conventions, each slot slipping to a uniform other value with
+                    probability SLOT_SLIP; the best any planner can do is the mode of each
+                    slot's distribution (conventions pooled, or the record's own when
+                    "convention known"). With the instruction's cues (a priority cue with
+                    probability PRIORITY_CUE_PROB, a purpose clause with PURPOSE_PROB, both
+                    naming the plan's own value) the Bayes decision reads the cue when
+                    present. All assume the primitive is known; averaged over the split's
+                    records (none for a release, which has no visible-state columns);
 linear probe        logistic regression (scikit-learn, fixed seed) on the frozen vision
                     tower's mean-pooled features, fit on the training split and scored on
                     the synthetic test split, for health and primitive, for the base and
-                    (tiny base) the random initialisation it started from.
+                    (tiny base) the random initialisation it started from, and on 54 raw
+                    colour statistics of the same images (the baseline a vision tower
+                    must beat); 95 % percentile bootstrap intervals over test records,
+                    and paired differences between the feature sets;
+held-out phrasings  primitive accuracy of the full and instruction-only adapters (mean
+                    over seeds) on operator phrasings of resources/planner/
+                    heldout_phrasings.yaml, never used for any choice, each paired with
+                    test-split images of its primitive.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
 import numpy as np
 import pandas as pd
+import yaml
 
 from coralplan import layout, vocab
 from coralplan.data import grammar
 from coralplan.io import read_parquet
+from coralplan.layout import RESOURCES
 from coralplan.planner import model as M
 from coralplan.planner.data import load_images, read_split, scorable
 from coralplan.planner.metrics import seed_aggregate
+from coralplan.planner.parser import parse_plan
 from coralplan.planner.scores import LAYOUT, SPLIT_LABELS
 from coralplan.provenance import provenance
 from coralplan.tables import Table, fmt_num, write_table
 
 PROBE_TARGETS = ("health", "primitive")
+COLOUR_BASELINE = "raw colour statistics"
+BOOTSTRAP = 2000  # resamples of the test records for the probes' 95 % intervals
+HELDOUT_PATH = RESOURCES / "planner" / "heldout_phrasings.yaml"
+HELDOUT_IMAGES = 3  # test images paired with each held-out phrasing
+HELDOUT_SETTINGS = ("full", "instruction_only")
 
 
 # ------------------------------------------------------------ Exact ceiling
 
-
-def _noisy(dist: dict[str, float], slot: str, noise: float) -> dict[str, float]:
-    """The slot's distribution after `grammar._noisy`: keep w.p. 1-noise, else a uniform
-    other value."""
-    values = vocab.values(slot)
-    k = len(values)
-    return {
-        v: (1 - noise) * dist.get(v, 0.0)
-        + noise * sum(p for u, p in dist.items() if u != v) / (k - 1)
-        for v in values
-    }
+STATE_COLUMNS = ("scene", "viewpoint", "range", "growth_form", "health", "convention")
+CEILINGS = (
+    ("no cues", False, False),
+    ("with cues", True, False),
+    ("with cues, convention known", True, True),
+)
 
 
-def slot_distributions(primitive: str, health: str) -> dict[str, dict[str, float]]:
-    """P(slot value | primitive, health) of `grammar.sample_plan`, noise included."""
-    task = dict(grammar._TASK[primitive])
-    if health in ("partial_bleaching", "severe_bleaching"):
-        # sample_plan overrides the task with condition assessment w.p. 0.3 here.
-        override = grammar.BLEACHED_CONDITION_PROB
-        task = {k: (1 - override) * v for k, v in task.items()}
-        task["condition_assessment"] = task.get("condition_assessment", 0.0) + override
-    noise = grammar.SLOT_NOISE
-    return {
-        "view": _noisy(grammar._VIEW[primitive], "view", noise),
-        "priority": _noisy(grammar._PRIORITY_GIVEN_HEALTH[health], "priority", noise),
-        "task_type": _noisy(task, "task_type", noise),
-    }
+def _slipped(value: str, slot: str, slip: float) -> dict[str, float]:
+    """The slot's distribution after `grammar._slip`: the intent's value w.p. 1-slip, else
+    a uniform other value."""
+    others = len(vocab.values(slot)) - 1
+    return {v: (1 - slip) if v == value else slip / others for v in vocab.values(slot)}
 
 
-def _with_cue(dist: dict[str, float], cue_prob: float, fidelity: float) -> float:
-    """Best accuracy when a cue (the true value w.p. fidelity, else a uniform other) is
-    seen with probability cue_prob."""
-    values = list(dist)
-    k = len(values)
-    seen = sum(
-        max(dist[v] * (fidelity if c == v else (1 - fidelity) / (k - 1)) for v in values)
-        for c in values
-    )
-    return cue_prob * seen + (1 - cue_prob) * max(dist.values())
-
-
-def slot_ceilings(primitive: str, health: str, with_cues: bool) -> dict[str, float]:
-    dists = slot_distributions(primitive, health)
-    out = {slot: max(d.values()) for slot, d in dists.items()}
-    if with_cues:
-        fid = grammar.CUE_FIDELITY
-        out["priority"] = _with_cue(dists["priority"], grammar.PRIORITY_CUE_PROB, fid)
-        out["task_type"] = _with_cue(dists["task_type"], grammar.PURPOSE_PROB, fid)
+def slot_distributions(
+    primitive: str, state: dict, convention: str | None = None
+) -> dict[str, dict[str, float]]:
+    """P(slot value | primitive, visible state[, convention]) of `grammar.sample_plan`, slip
+    included; convention None pools both conventions by `grammar.CONVENTION_SHARE`."""
+    shares = grammar.CONVENTION_SHARE if convention is None else {convention: 1.0}
+    total = sum(shares.values())
+    out: dict[str, dict[str, float]] = {}
+    for conv, share in shares.items():
+        planned = grammar.intent(primitive, state, conv)
+        for slot, value in planned.items():
+            dist = out.setdefault(slot, dict.fromkeys(vocab.values(slot), 0.0))
+            for v, p in _slipped(value, slot, grammar.SLOT_SLIP).items():
+                dist[v] += share / total * p
     return out
 
 
-def exact_ceiling(references: pd.DataFrame, with_cues: bool) -> dict[str, float]:
-    """Mean per-slot and Exact ceilings over the records' (primitive, health)."""
+def slot_ceilings(
+    primitive: str, state: dict, with_cues: bool, convention: str | None = None
+) -> dict[str, float]:
+    """Best accuracy per slot when the primitive (and the visible state) is known. A cue
+    names the plan's own value (the instruction is written from the plan), so with cues
+    a slot is right whenever its cue is present, else the mode."""
+    dists = slot_distributions(primitive, state, convention)
+    out = {slot: max(d.values()) for slot, d in dists.items()}
+    if with_cues:
+        for slot, prob in (
+            ("priority", grammar.PRIORITY_CUE_PROB),
+            ("task_type", grammar.PURPOSE_PROB),
+        ):
+            out[slot] = prob + (1 - prob) * out[slot]
+    return out
+
+
+def record_state(row) -> dict:
+    """The visible state of one record from its generator columns."""
+    kind = str(row["scene"]).split("-")[0]
+    return {
+        "kind": kind,
+        "viewpoint": row["viewpoint"],
+        "range": row["range"],
+        "growth_form": row["growth_form"],
+        "health": row["health"],
+        "lesion": kind == "close_patch" and row["health"] != "healthy",
+    }
+
+
+def exact_ceiling(
+    references: pd.DataFrame, with_cues: bool, convention_known: bool = False
+) -> dict[str, float] | None:
+    """Mean per-slot and Exact ceilings over the records (None for records without the
+    generator's state columns, e.g. a release)."""
+    if any(c not in references or references[c].isna().any() for c in STATE_COLUMNS):
+        return None
     rows = []
-    for prim, health in zip(references["primitive"], references["health"], strict=True):
-        c = slot_ceilings(prim, health, with_cues)
+    for _, row in references.iterrows():
+        conv = row["convention"] if convention_known else None
+        c = slot_ceilings(row["primitive"], record_state(row), with_cues, conv)
         rows.append({**c, "exact": math.prod(c.values())})
     return pd.DataFrame(rows).mean().to_dict()
 
@@ -113,35 +147,145 @@ def vision_features(model, processor, images: list[np.ndarray]) -> np.ndarray:
     feats = []
     with torch.no_grad():
         for first in range(0, len(images), 64):
-            vis = processor.image_processor(images=images[first : first + 64], return_tensors="pt")
+            vis = processor.pixels(images[first : first + 64])
             pixels = vis["pixel_values"].to(model.device, model.dtype)
             out = model.get_image_features(pixels, vis["image_grid_thw"], return_dict=True)
             feats += [f.float().mean(dim=0).cpu().numpy() for f in out.pooler_output]
     return np.stack(feats)
 
 
-def probe_accuracy(train_x, train_y, test_x, test_y, seed: int = 0) -> float:
+def colour_statistics(images: list[np.ndarray]) -> np.ndarray:
+    """54 raw colour statistics per image (the baseline a vision tower must beat): channel
+    means and standard deviations, and the mean colour of each cell of a 4x4 grid."""
+    rows = []
+    for image in images:
+        x = np.asarray(image, dtype=np.float64) / 255.0
+        h, w = x.shape[:2]
+        cells = [
+            x[i * h // 4 : (i + 1) * h // 4, j * w // 4 : (j + 1) * w // 4].mean(axis=(0, 1))
+            for i in range(4)
+            for j in range(4)
+        ]
+        rows.append(np.concatenate([x.mean(axis=(0, 1)), x.std(axis=(0, 1)), *cells]))
+    return np.stack(rows)
+
+
+def probe_predictions(train_x, train_y, test_x, seed: int = 0) -> np.ndarray:
+    """A standardised logistic regression fit on train, its predictions on test."""
     from sklearn.linear_model import LogisticRegression
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
 
     clf = make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000, random_state=seed))
     clf.fit(train_x, train_y)
-    return float((clf.predict(test_x) == np.asarray(test_y)).mean())
+    return clf.predict(test_x)
+
+
+def probe_accuracy(train_x, train_y, test_x, test_y, seed: int = 0) -> float:
+    return float((probe_predictions(train_x, train_y, test_x, seed) == np.asarray(test_y)).mean())
+
+
+def bootstrap_interval(
+    correct: np.ndarray, baseline: np.ndarray | None = None, n: int = BOOTSTRAP, seed: int = 0
+) -> tuple[float, float, float]:
+    """Accuracy (or, with `baseline`, the paired difference of accuracies) with its 95 %
+    percentile bootstrap interval over the test records."""
+    correct = np.asarray(correct, dtype=float)
+    diff = correct - (0.0 if baseline is None else np.asarray(baseline, dtype=float))
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(diff), (n, len(diff)))
+    means = diff[idx].mean(axis=1)
+    lo, hi = np.percentile(means, [2.5, 97.5])
+    return float(diff.mean()), float(lo), float(hi)
 
 
 def linear_probes(
     bases: dict[str, Any], processor, train: pd.DataFrame, test: pd.DataFrame, data_root
 ) -> list[dict[str, Any]]:
+    """Per feature set (each base's frozen vision features, raw colour statistics) and
+    target: accuracy on test with its bootstrap interval, and each base's paired
+    difference to every other feature set."""
     train_images, test_images = load_images(train, data_root), load_images(test, data_root)
+    features = {
+        name: tuple(vision_features(model, processor, x) for x in (train_images, test_images))
+        for name, model in bases.items()
+    }
+    features[COLOUR_BASELINE] = (colour_statistics(train_images), colour_statistics(test_images))
     rows = []
-    for name, model in bases.items():
-        tr, te = (vision_features(model, processor, x) for x in (train_images, test_images))
-        for target in PROBE_TARGETS:
-            acc = probe_accuracy(tr, train[target], te, test[target])
-            majority = float((test[target] == train[target].mode().iloc[0]).mean())
-            rows.append({"base": name, "target": target, "accuracy": acc, "majority": majority})
+    for target in PROBE_TARGETS:
+        truth = test[target].to_numpy()
+        correct = {
+            name: probe_predictions(tr, train[target], te) == truth
+            for name, (tr, te) in features.items()
+        }
+        majority = float((truth == train[target].mode().iloc[0]).mean())
+        for name, hits in correct.items():
+            acc, lo, hi = bootstrap_interval(hits)
+            rows.append(
+                {
+                    "base": name,
+                    "target": target,
+                    "accuracy": acc,
+                    "lo": lo,
+                    "hi": hi,
+                    "majority": majority,
+                }
+            )
+        for name in [b for b in bases if b != "random-init"]:  # the base against the rest
+            for other in correct:
+                if other == name:
+                    continue
+                d, lo, hi = bootstrap_interval(correct[name], correct[other])
+                rows.append(
+                    {
+                        "base": f"{name} - {other}",
+                        "target": target,
+                        "accuracy": d,
+                        "lo": lo,
+                        "hi": hi,
+                        "majority": majority,
+                        "difference": True,
+                    }
+                )
     return rows
+
+
+# ------------------------------------------------------ held-out phrasings
+
+
+@functools.cache
+def heldout_phrasings(path: str | None = None) -> dict[str, list[str]]:
+    with open(path or HELDOUT_PATH, encoding="utf-8") as fh:
+        return yaml.safe_load(fh)
+
+
+def heldout_pairs(test: pd.DataFrame, images_per_phrasing: int = HELDOUT_IMAGES, seed: int = 0):
+    """Each held-out phrasing with `images_per_phrasing` test-split images of its own
+    primitive, drawn without replacement, deterministically."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for prim, phrasings in heldout_phrasings().items():
+        pool = test[test["primitive"] == prim]
+        if len(pool) == 0:
+            raise ValueError(f"held-out phrasings: the test split has no '{prim}' record")
+        for text in phrasings:
+            take = rng.choice(len(pool), min(images_per_phrasing, len(pool)), replace=False)
+            for i in sorted(take):
+                rows.append(
+                    {"instruction": text, "primitive": prim, "image": pool["image"].iloc[i]}
+                )
+    return pd.DataFrame(rows)
+
+
+def heldout_accuracy(planner, pairs: pd.DataFrame, data_root) -> dict[str, float]:
+    """Primitive accuracy of one planner on the held-out pairs: overall and per primitive."""
+    images = load_images(pairs, data_root)
+    texts = planner.predict(images, list(pairs["instruction"]))
+    hit = np.array([parse_plan(t).primitive for t in texts]) == pairs["primitive"].to_numpy()
+    out = {"all": float(hit.mean())}
+    for prim in dict.fromkeys(pairs["primitive"]):
+        out[prim] = float(hit[pairs["primitive"].to_numpy() == prim].mean())
+    return out
 
 
 # -------------------------------------------------------------------- table
@@ -162,8 +306,19 @@ def slot_accuracy(scores: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _with_interval(p: dict[str, Any] | None) -> str:
+    if p is None:
+        return ""
+    if "lo" not in p:
+        return fmt_num(100 * p["accuracy"])
+    return f"{fmt_num(100 * p['accuracy'])} [{fmt_num(100 * p['lo'])}, {fmt_num(100 * p['hi'])}]"
+
+
 def diagnostics_table(
-    acc: pd.DataFrame, ceilings: dict[str, dict[str, dict[str, float]]], probes: list[dict]
+    acc: pd.DataFrame,
+    ceilings: dict[str, dict[str, dict[str, float]]],
+    probes: list[dict],
+    heldout: dict[str, dict[str, float]] | None = None,
 ):
     labels = {family: label for family, label, *_ in LAYOUT}
     table = Table(
@@ -172,10 +327,12 @@ def diagnostics_table(
             "Planner diagnostics (beyond the paper). Per-slot accuracy (%) of every setting "
             "and split (mean over seeds; a rejected parse is wrong on every slot); the Exact "
             "ceiling (%) the CoralVLM generator's own plan model allows when the primitive "
-            "is known (mode of each slot given primitive and health, slot noise "
-            f"{grammar.SLOT_NOISE}; with cues: the instruction's priority and purpose cues "
-            "read when present); linear probes (%) of the frozen vision features, fit on "
-            "train, scored on the synthetic test split."
+            "and the image's visible state are known (mode of each slot under the pooled "
+            f"conventions, slip {grammar.SLOT_SLIP}; with cues: the instruction's priority "
+            "and purpose cues read when present; convention known: the record's own "
+            "convention's mode); linear probes (%, 95 % bootstrap interval) of the frozen "
+            "vision features and of raw colour statistics, fit on train, scored on the "
+            "synthetic test split; primitive accuracy (%) on held-out operator phrasings."
         ),
         columns=[
             "Part",
@@ -194,27 +351,79 @@ def diagnostics_table(
         cells = [fmt_num(getattr(r, s)) for s in vocab.PLAN_SLOTS]
         split = SPLIT_LABELS.get(r.split, r.split)
         table.add("accuracy", labels.get(r.family, r.family), split, *cells, "", "")
-    table.section("Exact ceiling of the generator's slot-noise model (primitive known)")
+    table.section("Exact ceiling of the generator's annotation model (primitive known)")
     for variant, by_split in ceilings.items():
         for split, c in by_split.items():
+            if c is None:
+                continue
             cells = [fmt_num(100 * c[s]) for s in ("view", "priority", "task_type")]
             split = SPLIT_LABELS.get(split, split)
             table.add("ceiling", variant, split, "100.0", *cells, fmt_num(100 * c["exact"]), "")
     table.section("Linear probe of the frozen vision features")
-    for name in dict.fromkeys(p["base"] for p in [*probes, {"base": "majority answer"}]):
+    names = dict.fromkeys(p["base"] for p in probes if not p.get("difference"))
+    for name in [*names, "majority answer"]:
         got = {p["target"]: p for p in probes if p["base"] == name}
         if name == "majority answer":
             got = {p["target"]: {"accuracy": p["majority"]} for p in probes}
-        prim = fmt_num(100 * got["primitive"]["accuracy"]) if "primitive" in got else ""
-        health = fmt_num(100 * got["health"]["accuracy"]) if "health" in got else ""
-        label = name if name == "majority answer" else f"{name} base"
+        label = name if name in ("majority answer", COLOUR_BASELINE) else f"{name} base"
+        prim, health = _with_interval(got.get("primitive")), _with_interval(got.get("health"))
         table.add("probe", label, "Synth", prim, "", "", "", "", health)
+    for name in dict.fromkeys(p["base"] for p in probes if p.get("difference")):
+        got = {p["target"]: p for p in probes if p["base"] == name}
+        prim, health = _with_interval(got.get("primitive")), _with_interval(got.get("health"))
+        table.add("probe difference", name, "Synth", prim, "", "", "", "", health)
+    if heldout:
+        table.section("Held-out operator phrasings (primitive accuracy, mean over seeds)")
+        for setting, acc_by in heldout.items():
+            for key, value in acc_by.items():
+                split = "all" if key == "all" else vocab.label("primitive", key)
+                table.add(
+                    "held-out",
+                    labels.get(setting, setting),
+                    split,
+                    fmt_num(100 * value),
+                    "",
+                    "",
+                    "",
+                    "",
+                    "",
+                )
     table.notes = [
-        "Probe rows: accuracy of a logistic regression on the mean-pooled frozen vision "
-        "features for the primitive and for health; 'majority answer' always answers the "
-        "training split's most frequent value."
+        "Probe rows: accuracy of a standardised logistic regression on the mean-pooled "
+        "frozen vision features (or on 54 raw colour statistics: channel means and SDs and "
+        "a 4x4 grid of mean colours) for the primitive and for health, with the 95 % "
+        f"percentile bootstrap interval over test records ({BOOTSTRAP} resamples); "
+        "'a - b' rows: paired difference of accuracies (points); 'majority answer' always "
+        "answers the training split's most frequent value.",
+        "Held-out rows: resources/planner/heldout_phrasings.yaml, each phrasing with "
+        f"{HELDOUT_IMAGES} test-split images of its primitive; never used for any choice.",
     ]
     return table
+
+
+def heldout_table(
+    pairs: pd.DataFrame, data_root, base_dir, adapters_dir, seeds, settings, options
+) -> dict[str, dict[str, float]]:
+    """Mean over seeds of each adapter setting's held-out accuracies."""
+    from coralplan.planner.api import load_planner
+
+    out = {}
+    for setting in [s for s in HELDOUT_SETTINGS if s in settings]:
+        runs = []
+        for seed in seeds:
+            spec = {
+                "name": f"{setting}-{seed}",
+                "kind": "adapter",
+                "setting": setting,
+                "seed": int(seed),
+            }
+            runs.append(
+                heldout_accuracy(
+                    load_planner(spec, base_dir, adapters_dir, **options), pairs, data_root
+                )
+            )
+        out[setting] = {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}
+    return out
 
 
 def write_diagnostics(
@@ -226,15 +435,17 @@ def write_diagnostics(
     tiny_seed: int | None,
     stem,
     config: dict[str, Any],
+    adapters_dir=None,
 ) -> None:
     scores = read_parquet(scores_path)
-    splits = config["planner"]["eval_splits"]
+    cfg = config["planner"]
+    splits = cfg["eval_splits"]
     refs = {s: scorable(read_split(layout.split_file(s, splits_dir))) for s in splits}
     ceilings = {
-        name: {s: exact_ceiling(refs[s], with_cues) for s in splits}
-        for name, with_cues in (("no cues", False), ("with cues", True))
+        name: {s: exact_ceiling(refs[s], cues, known) for s in splits}
+        for name, cues, known in CEILINGS
     }
-    device, dtype = M.resolve_compute(config["planner"].get("compute"))
+    device, dtype = M.resolve_compute(cfg.get("compute"))
     base, processor = M.load_base(base_dir, dtype=dtype, device=device)
     bases = {"pretrained" if tiny_seed is not None else "given": base}
     if tiny_seed is not None:
@@ -242,8 +453,21 @@ def write_diagnostics(
     train = scorable(read_split(layout.split_file("train", splits_dir)))
     test = scorable(read_split(layout.split_file("test", splits_dir)))
     probes = linear_probes(bases, processor, train, test, data_root)
-    table = diagnostics_table(slot_accuracy(scores), ceilings, probes)
+    heldout = None
+    if adapters_dir is not None:
+        from coralplan.planner.targets import inference_options
+
+        heldout = heldout_table(
+            heldout_pairs(test),
+            data_root,
+            base_dir,
+            adapters_dir,
+            cfg["seeds"],
+            cfg["settings"],
+            inference_options(config),
+        )
+    table = diagnostics_table(slot_accuracy(scores), ceilings, probes, heldout)
     write_table(stem, table, provenance(config))
 
 
-__all__ = ["exact_ceiling", "linear_probes", "slot_ceilings", "write_diagnostics"]
+__all__ = ["exact_ceiling", "heldout_pairs", "linear_probes", "slot_ceilings", "write_diagnostics"]

@@ -10,7 +10,15 @@ from coralplan.workflow import provenance_keys
 
 # planner.pretrain keys that decide the corpus (rendering, text) and the training.
 PRETRAIN_DATA_KEYS = ("seed", "images", "texts", "pool_share")
-PRETRAIN_TRAIN_KEYS = ("seed", "epochs", "lr", "batch_size", "log_every")
+PRETRAIN_TRAIN_KEYS = (
+    "seed",
+    "vision_epochs",
+    "vision_lr",
+    "epochs",
+    "lr",
+    "batch_size",
+    "log_every",
+)
 RULE_MODELS = ("majority", "keyword")
 
 
@@ -68,6 +76,19 @@ def inference_options(config: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
+def heldout_adapter_files(config: Mapping[str, Any]) -> list[str]:
+    """The adapters the diagnostics' held-out phrasings run (full and instruction-only)."""
+    from coralplan.planner.diagnostics import HELDOUT_SETTINGS
+
+    cfg = config["planner"]
+    return [
+        f"{layout.adapter_dir(st, int(sd))}/adapter_model.safetensors"
+        for st in HELDOUT_SETTINGS
+        if st in cfg["settings"]
+        for sd in cfg["seeds"]
+    ]
+
+
 def adapter_name(setting: str, seed: int | str) -> str:
     """A trained model's name (a string seed may be a wildcard, "{seed}")."""
     return f"{setting}-seed{seed}"
@@ -87,7 +108,7 @@ JOB_KEYS = {
     "score": ("eval_splits", "settings", "seeds", "shuffle_seeds"),
     "table": ("eval_splits", "seeds"),
     "counterfactual": (),
-    "diagnostics": ("eval_splits", "compute"),
+    "diagnostics": ("eval_splits", "compute", "seeds", "settings", "constrained", "inference"),
 }
 
 

@@ -312,6 +312,7 @@ rule planner_diagnostics:
         scores=L.PLANNER_SCORES,
         base=P_BASE,
         splits=sorted({L.split_file(s) for s in ["train", "test", *P_SPLITS]}),
+        adapters=PT.heldout_adapter_files(config),
     output:
         multiext(L.table_stem("planner_diagnostics"), ".tex", ".md", ".csv"),
     log:
@@ -334,8 +335,10 @@ rule planner_diagnostics:
             else []
         ),
         cfg=P_JOB["diagnostics"],
+        adapters_dir=lambda wc: L.ADAPTERS_DIR,
     shell:
         "python -m coralplan.planner --threads {threads} diagnostics --scores {input.scores:q}"
         " --splits-dir {params.splits_dir:q} --data-root {params.data_root:q}"
         " --base-dir {input.base:q} {params.tiny_seed:q} --stem {params.stem:q}"
+        " --adapters-dir {params.adapters_dir:q}"
         " --config-json {params.cfg:q} > {log:q} 2>&1"
