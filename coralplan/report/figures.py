@@ -144,6 +144,10 @@ def orbit_sweep(
     """Target-relative azimuth against time of one episode, its span against the criterion."""
     _need(frames, ["t", "azimuth_deg", "valid", "post_transient"], "episode frames")
     scored = evaluated_frames(frames)
+    if scored.empty and episode.get("executable") is False:
+        # The fallback of choose_orbit_episode when no episode executed anything to
+        # sweep: the figure says so instead of failing the run.
+        return _not_executed_panel(episode)
     if scored.empty:
         raise FigureInputError(f"episode {episode.get('episode_id')}: no evaluated frames")
     # The span is the scoring's own number; the curve is the azimuth unwrapped
@@ -192,6 +196,29 @@ def orbit_sweep(
         f"({episode.get('target', '?')}, {PLATFORM_LABELS.get(episode.get('platform'), 'simulation')})"
     )
     ax.legend(loc="lower right", fontsize=6, frameon=False)
+    return fig
+
+
+def _not_executed_panel(episode: Mapping[str, Any]) -> Figure:
+    """The orbit-sweep panel of an episode whose plan was not executable: no motion."""
+    fig, ax = plt.subplots(figsize=(4.0, 2.8), layout="constrained")
+    ax.set_axis_off()
+    predicted = episode.get("predicted_primitive") or "no parseable primitive"
+    ax.text(
+        0.5,
+        0.5,
+        f"plan not executable (predicted: {predicted}):\n"
+        "nothing was executed, so there is no sweep (O = 0).\n"
+        "No episode of this cohort executed an orbit.",
+        transform=ax.transAxes,
+        ha="center",
+        va="center",
+        fontsize=8,
+    )
+    ax.set_title(
+        f"Orbit sweep, episode {episode.get('episode_id', '?')}\n"
+        f"({episode.get('target', '?')}, {PLATFORM_LABELS.get(episode.get('platform'), 'simulation')})"
+    )
     return fig
 
 

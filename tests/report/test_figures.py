@@ -61,6 +61,19 @@ def test_orbit_sweep_without_evaluated_frames_is_an_error():
     frames = orbit_frames(100.0).assign(valid=False)
     with pytest.raises(figures.FigureInputError, match="no evaluated frames"):
         figures.orbit_sweep(frames, EPISODE, 150.0)
+    executed = {**EPISODE, "executable": True, "executed_primitive": "orbit"}
+    with pytest.raises(figures.FigureInputError, match="no evaluated frames"):
+        figures.orbit_sweep(frames, executed, 150.0)
+
+
+def test_orbit_sweep_of_a_non_executable_plan_says_nothing_was_executed():
+    # choose_orbit_episode's fallback when no episode executed an orbit: the frames of
+    # a non-executable plan are never evaluated, and the figure says why.
+    frames = orbit_frames(100.0).assign(post_transient=False)
+    episode = {**EPISODE, "executable": False, "predicted_primitive": "top_view"}
+    text = _texts(figures.orbit_sweep(frames, episode, 150.0))
+    assert "plan not executable (predicted: top_view)" in text
+    assert "T3-clear-ambient-orbit" in text and "span" not in text
 
 
 def test_choose_orbit_episode_rule():
