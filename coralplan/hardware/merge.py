@@ -172,15 +172,22 @@ def stream_coverage(
 
 
 def _check_scored_frames(
-    log: HardwareLog, valid: np.ndarray, post: np.ndarray, reason: np.ndarray, settings
+    log: HardwareLog,
+    valid: np.ndarray,
+    post: np.ndarray,
+    reason: np.ndarray,
+    settings,
+    executable: bool,
 ) -> float:
     """Fraction of post-transient frames that are valid (the frames K and C are
     computed over); under hardware.merge.min_valid_fraction the recording is
-    refused: K of a recording with no scored frames would be 0 by construction."""
+    refused: K of a recording with no scored frames would be 0 by construction.
+    A non-executable plan is exempt: nothing was executed, and the paper scores it
+    O = 0 by rule, not through K (the merge report says so)."""
     n_post = int(post.sum())
     n_ok = int((valid & post).sum())
     fraction = n_ok / n_post if n_post else 0.0
-    if fraction < settings.min_valid_fraction:
+    if executable and fraction < settings.min_valid_fraction:
         why = pd.Series(reason[post & ~valid], dtype=object).value_counts().to_dict()
         raise MergeError(
             f"recording {log.episode_id} ({log.folder}): {n_ok} of {n_post} post-transient "
@@ -281,7 +288,8 @@ def merge_log(log: HardwareLog, settings: MergeSettings) -> tuple[pd.DataFrame, 
     t0 = ep.get("primitive_start_vehicle_s")
     t0 = float(ep["execution_start_vehicle_s"] if t0 is None else t0)
     post = t_veh >= t0 + settings.transient_s
-    valid_fraction = _check_scored_frames(log, valid, post, reason, settings)
+    plan = parse_plan(log.raw_text)
+    valid_fraction = _check_scored_frames(log, valid, post, reason, settings, plan.executable)
     table = pd.DataFrame(
         {
             "frame": frames["frame"].astype(np.int32),
@@ -305,7 +313,6 @@ def merge_log(log: HardwareLog, settings: MergeSettings) -> tuple[pd.DataFrame, 
         }
     )  # fmt: skip
 
-    plan = parse_plan(log.raw_text)
     executed = ep.get("executed_primitive")
     meta = {
         "episode_id": log.episode_id,
@@ -338,6 +345,11 @@ def merge_log(log: HardwareLog, settings: MergeSettings) -> tuple[pd.DataFrame, 
         )
     if not plan.executable and executed is not None:
         notes.append(f"vehicle executed '{executed}' for a non-executable prediction (ignored)")
+    if not plan.executable:
+        notes.append(
+            "non-executable prediction: scored O = 0 by rule, not through K "
+            f"({int((valid & post).sum())} valid post-transient frames)"
+        )
     excluded = [
         {"frame": int(fr), "reason": r}
         for fr, r in zip(frames["frame"], reason, strict=True)

@@ -131,6 +131,20 @@ def test_too_few_valid_post_transient_frames_stop_the_merge(log_root):
     assert report["post_transient_valid_fraction"] < 0.5
 
 
+def test_a_non_executable_plan_merges_without_scored_frames_and_says_why(log_root):
+    # A top-view plan executes nothing, so its frames are not the vehicle's failure to
+    # keep the target: the paper scores it O = 0 by rule. Target occluded as above.
+    folder = make_log(log_root, n_frames=60, occlude_target=(5.6, 10.0))
+    (folder / "planner_output.txt").write_text(
+        '{"primitive": "top_view", "view": "top-down", "priority": "low", "task_type": "survey"}'
+    )
+    _, meta, report = merge_log(lf.read_log(folder), CHECKED)
+    assert meta["executable"] is False and report["post_transient_valid_fraction"] < 0.5
+    assert any(
+        n.startswith("non-executable prediction: scored O = 0 by rule") for n in report["notes"]
+    )
+
+
 def test_a_complete_recording_reports_its_coverage_and_passes(log_root):
     _, _, report = merge_log(lf.read_log(make_log(log_root, n_frames=60)), CHECKED)
     assert report["mocap_stream_coverage"] == {"ROV": 1.0, "T1": 1.0}
