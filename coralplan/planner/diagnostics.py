@@ -43,10 +43,12 @@ from coralplan.data import grammar
 from coralplan.io import read_parquet
 from coralplan.layout import RESOURCES
 from coralplan.planner import model as M
+from coralplan.planner.api import load_planner
 from coralplan.planner.data import load_images, read_split, scorable
 from coralplan.planner.metrics import seed_aggregate
 from coralplan.planner.parser import parse_plan
 from coralplan.planner.scores import LAYOUT, SPLIT_LABELS
+from coralplan.planner.targets import HELDOUT_SETTINGS, inference_options
 from coralplan.provenance import provenance
 from coralplan.tables import Table, fmt_num, write_table
 
@@ -55,7 +57,6 @@ COLOUR_BASELINE = "raw colour statistics"
 BOOTSTRAP = 2000  # resamples of the test records for the probes' 95 % intervals
 HELDOUT_PATH = RESOURCES / "planner" / "heldout_phrasings.yaml"
 HELDOUT_IMAGES = 3  # test images paired with each held-out phrasing
-HELDOUT_SETTINGS = ("full", "instruction_only")
 
 
 # ------------------------------------------------------------ Exact ceiling
@@ -405,8 +406,6 @@ def heldout_table(
     pairs: pd.DataFrame, data_root, base_dir, adapters_dir, seeds, settings, options
 ) -> dict[str, dict[str, float]]:
     """Mean over seeds of each adapter setting's held-out accuracies."""
-    from coralplan.planner.api import load_planner
-
     out = {}
     for setting in [s for s in HELDOUT_SETTINGS if s in settings]:
         runs = []
@@ -455,8 +454,6 @@ def write_diagnostics(
     probes = linear_probes(bases, processor, train, test, data_root)
     heldout = None
     if adapters_dir is not None:
-        from coralplan.planner.targets import inference_options
-
         heldout = heldout_table(
             heldout_pairs(test),
             data_root,

@@ -76,10 +76,12 @@ def inference_options(config: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
+# The adapter settings whose held-out operator phrasings planner_diagnostics reports.
+HELDOUT_SETTINGS = ("full", "instruction_only")
+
+
 def heldout_adapter_files(config: Mapping[str, Any]) -> list[str]:
     """The adapters the diagnostics' held-out phrasings run (full and instruction-only)."""
-    from coralplan.planner.diagnostics import HELDOUT_SETTINGS
-
     cfg = config["planner"]
     return [
         f"{layout.adapter_dir(st, int(sd))}/adapter_model.safetensors"
