@@ -60,8 +60,9 @@ def cmd_pretrain(args) -> None:
             tmp,
             train=lambda model, proc: pretrain_model(model, proc, corpus, root, cfg),
         )
-        # Wall time goes to the log only: the base folder must be byte-reproducible.
-        kept = {k: v for k, v in summary.items() if k != "seconds"}
+        # Wall times (every *seconds key) go to the log only: the base folder must be
+        # byte-reproducible.
+        kept = {k: v for k, v in summary.items() if not k.endswith("seconds")}
         write_json(tmp / "pretrain_summary.json", {"sizes": sizes, "pretrain": cfg, **kept})
     log.info("pretrained tiny base written to %s: %s", out, json.dumps(summary))
 
