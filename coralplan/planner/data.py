@@ -33,6 +33,24 @@ def training_records(train: pd.DataFrame, physical: pd.DataFrame) -> pd.DataFram
     return frame
 
 
+def length_grouped_batches(
+    rng: np.random.Generator, lengths, batch: int, pool_batches: int = 16
+) -> list[np.ndarray]:
+    """One epoch's batches of example indices: a random order cut into pools of
+    `pool_batches` batches, each pool sorted by length and cut into batches, the batches
+    then shuffled. Padding is paid to the longest sequence of a batch, so batches of like
+    lengths cost less; the pools keep every batch a random draw of its length range. The
+    batch count is that of plain batching (only the last pool can end short)."""
+    lengths = np.asarray(lengths)
+    order = rng.permutation(len(lengths))
+    batches = []
+    for first in range(0, len(order), batch * pool_batches):
+        pool = order[first : first + batch * pool_batches]
+        pool = pool[np.argsort(lengths[pool], kind="stable")]
+        batches += [pool[i : i + batch] for i in range(0, len(pool), batch)]
+    return [batches[i] for i in rng.permutation(len(batches))]
+
+
 def scorable(frame: pd.DataFrame) -> pd.DataFrame:
     """Records with a complete reference plan (all four slots known)."""
     keep = frame[list(vocab.PLAN_SLOTS)].notna().all(axis=1)

@@ -59,11 +59,16 @@ CHAT_TEMPLATE = (
     "{% endfor %}{% endif %}<|im_end|>\n{% endfor %}"
     "{% if add_generation_prompt %}<|im_start|>assistant\n{% endif %}"
 )
-# The tiny base's pre-tokenizer: words, digits, punctuation runs and whitespace are
-# separate pieces, so a word is the same token in prose (" orbit") and in a JSON value
-# ('"orbit'); Qwen2's expression glues one leading space or quote to the word, which makes
-# them different tokens (and under LoRA the embeddings and output layer stay frozen).
-TINY_PRETOKENIZE = r"\p{L}+|\p{N}|[^\s\p{L}\p{N}]+|\s+"
+# The tiny base's pre-tokenizer: whitespace is dropped, then words, digits and punctuation
+# runs are separate pieces, so a word is the same token in prose (" orbit") and in a JSON
+# value ('"orbit'); Qwen2's expression glues one leading space or quote to the word, which
+# makes them different tokens (and under LoRA the embeddings and output layer stay frozen).
+# Dropping the spaces rather than keeping them as pieces of their own halves the length of
+# every sequence (and so the cost of every step). Decoding is lossy only in the spaces
+# between pieces, which no output needs: a plan's JSON parses the same without them (no
+# vocabulary value holds a space).
+TINY_WHITESPACE = r"\s+"
+TINY_PRETOKENIZE = r"\p{L}+|\p{N}|[^\s\p{L}\p{N}]+"
 
 
 def pinned_side(image_processor) -> int | None:
@@ -136,10 +141,27 @@ def all_plan_answers() -> list[str]:
 # ---------------------------------------------------------------- tiny base
 
 
+def prompt_texts() -> list[str]:
+    """The text every prompt carries: the chat roles and the prompt template's fixed parts."""
+    prompt = load_prompt()
+    return [
+        "system user assistant",
+        prompt["system"],
+        prompt["user_with_instruction"].replace("{instruction}", ""),
+        prompt["user_without_instruction"],
+    ]
+
+
 def interface_texts() -> list[str]:
     """The prompt and every serialised plan: the interface every tokenizer must cover."""
-    prompt = load_prompt()
-    return [prompt["system"], prompt["user_without_instruction"], *all_plan_answers()]
+    return [*prompt_texts(), *all_plan_answers()]
+
+
+def tokenizer_texts(texts: list[str]) -> list[str]:
+    """What the tiny base's tokenizer is trained on: `texts`, every plan once, and the prompt
+    template as often as the texts (every prompt the base reads carries it), so the
+    template's words are whole tokens rather than fragments repeated in every sequence."""
+    return [*texts, *all_plan_answers(), *prompt_texts() * max(1, len(texts))]
 
 
 def build_tokenizer(texts: list[str], vocab_size: int):
@@ -155,6 +177,7 @@ def build_tokenizer(texts: list[str], vocab_size: int):
     )
     tok.pre_tokenizer = pre_tokenizers.Sequence(
         [
+            pre_tokenizers.Split(Regex(TINY_WHITESPACE), behavior="removed"),
             pre_tokenizers.Split(Regex(TINY_PRETOKENIZE), behavior="isolated"),
             pre_tokenizers.ByteLevel(add_prefix_space=False, use_regex=False),
         ]
@@ -235,13 +258,13 @@ def build_tiny_base(
     out_dir: str | Path,
     train: Callable[[Any, PlanProcessor], dict] | None = None,
 ) -> dict | None:
-    """Tokenizer trained on `texts` + `interface_texts()`, image processor and a Qwen2.5-VL
+    """Tokenizer trained on `tokenizer_texts(texts)`, image processor and a Qwen2.5-VL
     initialised from `sizes["seed"]`; `train(model, processor)` (pretraining) runs before
     the folder is written. Returns what `train` returned."""
     import torch
     from transformers import Qwen2_5_VLForConditionalGeneration, Qwen2VLImageProcessorPil
 
-    tokenizer = build_tokenizer([*interface_texts(), *texts], sizes["vocab_size"])
+    tokenizer = build_tokenizer(tokenizer_texts(texts), sizes["vocab_size"])
     config = tiny_config(tokenizer, sizes)
     torch.manual_seed(sizes["seed"])
     model = Qwen2_5_VLForConditionalGeneration(config)

@@ -19,7 +19,7 @@ text      documents of inspection language from the same lexicon: definitions
 Nothing is read from the CoralVLM records: the corpus cannot contain a
 validation or test record or image, and its templates are not the CoralVLM
 grammar's (`coralplan.data.grammar`). The tokenizer is trained on this corpus
-plus the interface text (prompt and plan serialisation, `model.interface_texts`).
+plus the interface text (prompt template and plan serialisation, `model.tokenizer_texts`).
 Objectives, in order:
 vision    linear heads on the mean-pooled vision output predict the renderer's own
           scene attributes (`ATTRIBUTES`: health, growth form, scene kind,
@@ -51,7 +51,7 @@ from coralplan.data.grammar import draw, pick, range_bin, viewpoint_bin
 from coralplan.data.render import World
 from coralplan.io import write_parquet
 from coralplan.layout import RESOURCES
-from coralplan.planner.data import load_image
+from coralplan.planner.data import length_grouped_batches, load_image
 from coralplan.world.corals import GROWTH_FORMS, POOL_TARGETS
 
 log = logging.getLogger("coralplan.planner.pretrain")
@@ -341,12 +341,16 @@ def augment(rng: np.random.Generator, image: np.ndarray) -> np.ndarray:
     return np.clip(np.round(x), 0, 255).astype(np.uint8)
 
 
+def vision_features(model, pixel_values, grid_thw):
+    """The vision tower's merged output, one (tokens, hidden) tensor per image."""
+    return model.get_image_features(pixel_values, grid_thw, return_dict=True).pooler_output
+
+
 def pooled_vision(model, pixel_values, grid_thw):
     """Mean over image tokens of the vision tower's merged output, (images, hidden)."""
     import torch
 
-    out = model.get_image_features(pixel_values, grid_thw, return_dict=True)
-    return torch.stack([f.mean(dim=0) for f in out.pooler_output])
+    return torch.stack([f.mean(dim=0) for f in vision_features(model, pixel_values, grid_thw)])
 
 
 def attribute_heads(model):
@@ -430,6 +434,7 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
     objectives, the attribute loss kept on the caption batches so the captioner does not
     wash the features out."""
     import torch  # here, not at module top: it takes seconds and every planner command imports us
+    from transformers.modeling_outputs import BaseModelOutputWithPooling
 
     captions = corpus[corpus["kind"] == "caption"].reset_index(drop=True)
     texts = corpus[corpus["kind"] == "text"].reset_index(drop=True)
@@ -469,17 +474,24 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
     step, t0, losses = 0, time.perf_counter(), {"caption": [], "text": []}
     for _ in range(int(cfg["epochs"])):
         chunks = []
-        for kind, n in (("caption", len(cap_examples)), ("text", len(txt_examples))):
-            order = rng.permutation(n)
-            chunks += [(kind, order[i : i + batch]) for i in range(0, n, batch)]
+        for kind, examples in (("caption", cap_examples), ("text", txt_examples)):
+            lengths = [len(ids) for ids, _ in examples]
+            chunks += [(kind, idx) for idx in length_grouped_batches(rng, lengths, batch)]
         for k in rng.permutation(len(chunks)):
             kind, idx = chunks[k]
             if kind == "caption":
                 inputs = processor.collate([cap_examples[i] for i in idx], with_labels=True)
-                inputs["pixel_values"] = torch.cat([pixels[i] for i in idx])
                 inputs["image_grid_thw"] = torch.stack([grids[i] for i in idx])
+                # One pass of the vision tower feeds both losses (gradients flow through
+                # the encoder outputs as through the pixels).
+                feats = vision_features(
+                    model, torch.cat([pixels[i] for i in idx]), inputs["image_grid_thw"]
+                )
+                inputs["mm_encoder_outputs"] = {
+                    "image": BaseModelOutputWithPooling(pooler_output=feats)
+                }
                 loss = model(**inputs).loss
-                pooled = pooled_vision(model, inputs["pixel_values"], inputs["image_grid_thw"])
+                pooled = torch.stack([f.mean(dim=0) for f in feats])
                 loss = loss + attribute_loss(heads, pooled, labels, idx)
             else:
                 inputs = processor.collate([txt_examples[i] for i in idx], with_labels=True)

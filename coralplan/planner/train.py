@@ -9,7 +9,8 @@ the first step (`encode_examples`): it has no dropout and no adapter, so its
 features are the same in every epoch, and recomputing them each step only costs
 time. Training passes them to the real forward as `mm_encoder_outputs`, which
 gives the same loss as passing the pixels (tested). Determinism: the
-seed fixes the LoRA initialisation and the example order; with the same thread
+seed fixes the LoRA initialisation and the example order (batches of like lengths,
+`data.length_grouped_batches`); with the same thread
 count the adapter bytes are identical. The adapter is written into a temporary
 folder that is renamed onto the destination at the very end, so a job killed
 halfway leaves nothing that looks finished.
@@ -30,7 +31,7 @@ import pandas as pd
 from coralplan import vocab
 from coralplan.io import atomic_dir, write_json
 from coralplan.planner import model as M
-from coralplan.planner.data import load_images
+from coralplan.planner.data import length_grouped_batches, load_images
 from coralplan.planner.parser import plan_to_json
 
 # torch is imported where it is used: it takes seconds, and every planner command imports
@@ -97,6 +98,12 @@ def collate_examples(processor, examples: list[Example], model) -> dict[str, Any
     from transformers.modeling_outputs import BaseModelOutputWithPooling
 
     inputs = M.to_device(processor.collate([(e.ids, e.labels) for e in examples], True), model)
+    # Left padding puts every answer at the right end: the output layer runs on the last
+    # positions only, the longest answer and the one position that predicts its first
+    # token (the loss covers no other position, so it is unchanged).
+    keep = int((inputs["labels"] != -100).sum(dim=1).max()) + 1
+    inputs["labels"] = inputs["labels"][:, -keep:]
+    inputs["logits_to_keep"] = keep
     with_image = [e for e in examples if e.features is not None]
     if with_image:
         inputs["image_grid_thw"] = torch.stack([e.grid_thw for e in with_image]).to(model.device)
@@ -168,14 +175,12 @@ def train_adapter(
     model.train()
     step, start, losses = 0, time.perf_counter(), []
     log_every = max(1, int(train_cfg["log_every"]))
+    lengths = [len(e.ids) for e in examples]
     while step < total:
-        order = rng.permutation(len(records))
-        for first in range(0, len(order), batch):
+        for idx in length_grouped_batches(rng, lengths, batch):
             if step >= total:
                 break
-            inputs = collate_examples(
-                processor, [examples[i] for i in order[first : first + batch]], model
-            )
+            inputs = collate_examples(processor, [examples[i] for i in idx], model)
             losses.append(optimiser_step(model, optim, sched, inputs))
             step += 1
             if step % log_every == 0 or step == total:

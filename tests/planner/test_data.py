@@ -1,5 +1,6 @@
 """Shuffled-image control and counterfactual probe inputs."""
 
+import numpy as np
 import pandas as pd
 
 from coralplan.planner.data import counterfactual_pairs, derangement, shuffled_images
@@ -48,3 +49,22 @@ def test_counterfactual_pairs_cross_primitives():
     lookup = dict(zip(f.record_id, f.instruction, strict=True))
     assert (pairs["instruction"] == pairs["instruction_record"].map(lookup)).all()
     assert counterfactual_pairs(f, seed=3).equals(pairs)
+
+
+def test_length_grouped_batches_cover_every_example_once_in_plain_batch_count():
+    from coralplan.planner.data import length_grouped_batches
+
+    lengths = np.random.default_rng(0).integers(5, 60, 203)
+    batches = length_grouped_batches(np.random.default_rng(1), lengths, 8, pool_batches=4)
+    assert len(batches) == -(-203 // 8)
+    assert sorted(np.concatenate(batches).tolist()) == list(range(203))
+    again = length_grouped_batches(np.random.default_rng(1), lengths, 8, pool_batches=4)
+    assert all(np.array_equal(a, b) for a, b in zip(batches, again, strict=True))
+    # Padding (longest minus each length) is far below that of plain random batches.
+    order = np.random.default_rng(1).permutation(203)
+    plain = [order[i : i + 8] for i in range(0, 203, 8)]
+
+    def padding(bs):
+        return sum(int(lengths[b].max() * len(b) - lengths[b].sum()) for b in bs)
+
+    assert padding(batches) < 0.5 * padding(plain)

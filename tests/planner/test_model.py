@@ -104,7 +104,8 @@ def test_processor_expands_image_tokens_and_masks_the_prompt(world):
     assert labelled == answer + [proc.eos_id]  # loss only on the answer and its end token
 
 
-def test_cached_vision_features_give_the_loss_and_gradients_of_the_pixel_path(world):
+def test_cached_vision_features_and_answer_only_logits_give_the_pixel_paths_loss(world):
+    # collate_examples also keeps the output layer to the answer positions (logits_to_keep).
     from coralplan.planner.train import collate_examples, encode_examples, lora_model
 
     root, _ = world

@@ -4,7 +4,7 @@ from transformers import AutoTokenizer
 
 from coralplan import vocab
 from coralplan.planner import model as M
-from coralplan.planner.parser import plan_to_json
+from coralplan.planner.parser import parse_plan, plan_to_json
 
 
 def _contains(seq: list[int], sub: list[int]) -> bool:
@@ -13,7 +13,7 @@ def _contains(seq: list[int], sub: list[int]) -> bool:
 
 def test_normalisation_is_saved_with_the_tokenizer_and_json_shares_prose_tokens(tmp_path):
     texts = ["please orbit the colony and survey the reef", "hover close to the patch"] * 20
-    M.build_tokenizer([*M.interface_texts(), *texts], 512).save_pretrained(tmp_path)
+    M.build_tokenizer(M.tokenizer_texts(texts), 512).save_pretrained(tmp_path)
     tok = AutoTokenizer.from_pretrained(tmp_path)  # what inference loads
 
     def ids(text):
@@ -35,3 +35,19 @@ def test_normalisation_is_saved_with_the_tokenizer_and_json_shares_prose_tokens(
             assert _contains(answer, ids(word)), word
     # Special tokens are left alone.
     assert tok.convert_ids_to_tokens(ids("<|im_start|>user"))[0] == "<|im_start|>"
+
+
+def test_spaces_are_dropped_the_template_is_whole_words_and_plans_decode_to_json(tmp_path):
+    texts = ["please orbit the colony and survey the reef", "hover close to the patch"] * 20
+    M.build_tokenizer(M.tokenizer_texts(texts), 512).save_pretrained(tmp_path)
+    tok = AutoTokenizer.from_pretrained(tmp_path)
+
+    def pieces(text):
+        return tok.convert_ids_to_tokens(tok(text, add_special_tokens=False)["input_ids"])
+
+    assert pieces("orbit the colony") == ["orbit", "the", "colony"]
+    for word in ("system", "user", "assistant", "instruction", "underwater", "planner"):
+        assert pieces(word) == [word], pieces(word)
+    for answer in M.all_plan_answers()[::37]:
+        ids = tok(answer, add_special_tokens=False)["input_ids"]
+        assert parse_plan(tok.decode(ids)) == parse_plan(answer), answer
