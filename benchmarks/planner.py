@@ -51,6 +51,24 @@ def job_startup_seconds(base_dir: Path, threads: int) -> float:
     return time.perf_counter() - t0
 
 
+def adapter_job_seconds(root: Path, cfg: dict, threads: int) -> float:
+    """Wall time of one real `planner train` job (the command the planner_train rule runs)
+    on the fixture records with the configured recipe, from interpreter start to exit."""
+    import json
+
+    train_cfg = {**cfg["train"], "compute": cfg["compute"]}
+    cmd = [
+        *(sys.executable, "-m", "coralplan.planner", "--threads", str(threads), "train"),
+        *("--base-dir", str(root / "base"), "--train", str(root / "splits/train.parquet")),
+        *("--physical", str(root / "splits/physical.parquet"), "--data-root", str(root)),
+        *("--setting", "full", "--seed", "42", "--train-json", json.dumps(train_cfg)),
+        *("--lora-json", json.dumps(cfg["lora"]), "--out-dir", str(root / "job-adapter")),
+    ]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True, cwd=REPO)
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--configfile")
@@ -120,6 +138,7 @@ def main() -> None:
             f"{train_rate:.1f} samples/s (target >= 60), {threads} threads; one-off "
             f"encoding of {len(records)} records {encode_s:.1f} s"
         )
+        adapter_job_s = adapter_job_seconds(root, cfg, threads)
         startup_s = job_startup_seconds(root / "base", threads)
         print(f"job start-up (interpreter, imports, base load): {startup_s:.1f} s")
 
@@ -145,6 +164,10 @@ def main() -> None:
     epochs_samples = len(records) * cfg["train"]["epochs"]
     if cfg["train"]["max_steps"]:
         epochs_samples = min(epochs_samples, cfg["train"]["max_steps"] * cfg["train"]["batch_size"])
+    print(
+        f"one adapter job ({len(records)} records, {cfg['train']['epochs']} epochs), start to "
+        f"exit: {adapter_job_s:.1f} s measured"
+    )
     n_eval = 180 + 87
     per_seed = n_eval * (n_set + len(cfg["shuffle_seeds"])) + 2 * 180 * n_set
     train_s = n_seeds * n_set * (encode_s + epochs_samples / train_rate)

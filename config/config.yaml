@@ -264,7 +264,7 @@ planner:
     lr: 0.002
     batch_size: 16
     log_every: 50
-    threads: 2
+    threads: 1
   # Threads per planner job: two 1-thread jobs side by side train ~1.6x faster
   # than one 2-thread job on 2 cores (the tiny base's matrices are small).
   threads: 1
