@@ -12,7 +12,8 @@ import argparse
 import json
 import logging
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 
 from coralplan.runtime import pin_threads
 
@@ -98,3 +99,37 @@ class Commands:
 def threads(args: argparse.Namespace) -> int:
     """The job's thread budget (--threads, the rule's `threads`; 1 if not given)."""
     return getattr(args, "threads", 1)
+
+
+def batch_items(names: Sequence[str], *columns: Sequence[str]) -> list[tuple[str, ...]]:
+    """The items of a batched job: `names` with the matching entry of each column (an
+    output, a log, ...); an empty column gives None for every item."""
+    rows = []
+    for column in columns:
+        if column and len(column) != len(names):
+            raise SystemExit(f"error: {len(names)} items but {len(column)} paths: {list(column)}")
+    for i, name in enumerate(names):
+        rows.append((name, *(column[i] if column else None for column in columns)))
+    return rows
+
+
+@contextmanager
+def item_log(path: str | None) -> Iterator[None]:
+    """While one item of a batched job runs, its log lines (ours at INFO, third-party
+    warnings) also go to its own log file `path`, so a batch keeps one log per item;
+    an error ending the item is its last line. None: the job's log only."""
+    if path is None:
+        yield
+        return
+    handler = logging.FileHandler(path, mode="w", encoding="utf-8")
+    handler.setFormatter(logging.Formatter(LOG_FORMAT))
+    root = logging.getLogger()
+    root.addHandler(handler)
+    try:
+        yield
+    except Exception as exc:
+        logging.getLogger("coralplan").error("error: %s", exc)
+        raise
+    finally:
+        root.removeHandler(handler)
+        handler.close()

@@ -124,7 +124,8 @@ def test_a_new_training_seed_reruns_only_the_planner_tables(finished_subset, tmp
 
 def test_a_changed_twin_parameter_reruns_only_hardware_and_report(finished_subset, tmp_path):
     jobs = rerun_jobs(finished_subset, "hardware:\n  twin:\n    current_mps: 0.02\n", tmp_path)
-    assert jobs.get("hardware_emulate") == 3 and jobs.get("hardware_merge") == 3, jobs
+    # One batched job each over the 3 pairs (workflow/rules/hardware.smk).
+    assert jobs.get("hardware_emulate") == 1 and jobs.get("hardware_merge") == 1, jobs
     assert "hardware_paired" in jobs, jobs
     # The twin's camera makes the initial frames the planner sees, so the plans and the
     # simulated counterparts may follow; no other stage reads the twin.

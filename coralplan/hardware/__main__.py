@@ -8,7 +8,7 @@ import logging
 import sys
 from pathlib import Path
 
-from coralplan.commands import Commands, threads
+from coralplan.commands import Commands, batch_items, item_log, threads
 from coralplan.hardware import targets, twin
 from coralplan.hardware.bag import BagSettings, inspect_recording
 from coralplan.hardware.logformat import HardwareLogError
@@ -31,13 +31,17 @@ def cmd_manifest(args: argparse.Namespace) -> None:
 
 
 def cmd_merge(args: argparse.Namespace) -> None:
-    cfg = args.config
-    report = merge_folder(args.folder, args.out, args.report, MergeSettings.from_config(cfg))
-    log.info(
-        "%s: %d frames, %d valid, excluded %s, missing masks %d",
-        report["episode_id"], report["n_frames"], report["n_valid"],
-        report["excluded_by_reason"], len(report["missing_masks"]),
-    )  # fmt: skip
+    settings = MergeSettings.from_config(args.config)
+    for folder, out, report_path, log_path in batch_items(
+        args.folder, args.out, args.report, args.log
+    ):
+        with item_log(log_path):
+            report = merge_folder(folder, out, report_path, settings)
+            log.info(
+                "%s: %d frames, %d valid, excluded %s, missing masks %d",
+                report["episode_id"], report["n_frames"], report["n_valid"],
+                report["excluded_by_reason"], len(report["missing_masks"]),
+            )  # fmt: skip
 
 
 def cmd_merge_report(args: argparse.Namespace) -> None:
@@ -80,12 +84,17 @@ def cmd_plans(args: argparse.Namespace) -> None:
 
 
 def cmd_emulate(args: argparse.Namespace) -> None:
-    twin.emulate_pair(args.config, args.pair_id, Path(args.out), Path(args.plans))
+    for pair_id, out, log_path in batch_items(args.pair_id, args.out, args.log):
+        with item_log(log_path):
+            twin.emulate_pair(args.config, pair_id, Path(out), Path(args.plans))
+            log.info("%s: twin recording %s", pair_id, out)
 
 
 def cmd_simulate(args: argparse.Namespace) -> None:
-    cfg = args.config
-    twin.simulate_counterpart(cfg, args.pair_id, Path(args.out), Path(args.plans))
+    for pair_id, out, log_path in batch_items(args.pair_id, args.out, args.log):
+        with item_log(log_path):
+            twin.simulate_counterpart(args.config, pair_id, Path(out), Path(args.plans))
+            log.info("%s: simulated counterpart %s", pair_id, out)
 
 
 def cmd_inspect(args: argparse.Namespace) -> None:
@@ -99,10 +108,14 @@ def cmd_inspect(args: argparse.Namespace) -> None:
 COMMANDS = Commands("hardware", expected=(HardwareLogError, MergeError, PairingError))
 command = COMMANDS.add("manifest", cmd_manifest, "write the 36-pair manifest", config=True)
 command.add_argument("--out", required=True)
-command = COMMANDS.add("merge", cmd_merge, "merge one log folder into an episode log", config=True)
-command.add_argument("--folder", required=True)
-command.add_argument("--out", required=True)
-command.add_argument("--report", required=True)
+# The per-recording commands take one recording or a batch: the i-th --out (and
+# --report, --log) belongs to the i-th recording.
+LOGS_HELP = "one log file per recording (default: the job's log only)"
+command = COMMANDS.add(
+    "merge", cmd_merge, "merge log folders into episode logs", config=True,
+    many=("folder", "out", "report"),
+)  # fmt: skip
+command.add_argument("--log", nargs="+", default=[], help=LOGS_HELP)
 command = COMMANDS.add("merge-report", cmd_merge_report, "summarise the merge reports", config=True)
 command.add_argument("--reports", nargs="+", required=True)
 command.add_argument("--unlabelled", nargs="*", default=[])
@@ -134,13 +147,12 @@ command.add_argument(
     "--configfile", nargs="*", default=[], help="config overrides holding hardware.bag"
 )
 for name, func, what in (
-    ("emulate", cmd_emulate, "emulated pool twin: write one log folder"),
-    ("simulate", cmd_simulate, "simulated counterpart of one pair"),
+    ("emulate", cmd_emulate, "emulated pool twin: one log folder per pair"),
+    ("simulate", cmd_simulate, "simulated counterpart of each pair"),
 ):
-    command = COMMANDS.add(name, func, what, config=True)
-    command.add_argument("--pair-id", required=True)
+    command = COMMANDS.add(name, func, what, config=True, many=("pair-id", "out"))
     command.add_argument("--plans", required=True)
-    command.add_argument("--out", required=True)
+    command.add_argument("--log", nargs="+", default=[], help=LOGS_HELP)
 main = COMMANDS.main
 
 if __name__ == "__main__":

@@ -51,24 +51,13 @@ def sim_episode_ids(config: Mapping[str, Any]) -> list[str]:
     return pair_manifest(config)["sim_episode_id"].tolist()
 
 
+def pair_ids(config: Mapping[str, Any]) -> list[str]:
+    return pair_manifest(config)["pair_id"].tolist()
+
+
 def log_folder(config: Mapping[str, Any], hw_id: str) -> str:
     root = config["hardware"]["logs_dir"] if uses_real_logs(config) else TWIN_LOGS_DIR
     return str(Path(root) / hw_id)
-
-
-def log_folder_input(config: Mapping[str, Any]):
-    """Snakemake input function: the log folder of wildcard `hw_id`."""
-    return lambda wildcards: log_folder(config, wildcards.hw_id)
-
-
-def real_log_input(config: Mapping[str, Any]):
-    """Snakemake input function of a counterpart: its recording's folder (real logs only)."""
-    if not uses_real_logs(config):
-        return []
-    by_pair = dict(
-        zip(*[pair_manifest(config)[c] for c in ("pair_id", "hw_episode_id")], strict=True)
-    )
-    return lambda wildcards: log_folder(config, by_pair[wildcards.pair_id])
 
 
 def frame_paths(config: Mapping[str, Any]) -> list[str]:
@@ -86,11 +75,38 @@ def real_log_folders(config: Mapping[str, Any]) -> list[str]:
 
 
 def episode_paths(config: Mapping[str, Any]) -> dict[str, list[str]]:
+    """Per-recording paths, in pair-manifest order: the recordings' folders (`folders`,
+    the merge's inputs), their episode logs (`hw`) and merge reports (`merge`), and the
+    simulated counterparts (`sim`)."""
+    hw_ids = hw_episode_ids(config)
     return {
-        "hw": [layout.hw_episode_log(e) for e in hw_episode_ids(config)],
+        "folders": [log_folder(config, e) for e in hw_ids],
+        "hw": [layout.hw_episode_log(e) for e in hw_ids],
         "sim": [layout.hw_sim_episode_log(e) for e in sim_episode_ids(config)],
-        "merge": [layout.hw_merge_report(e) for e in hw_episode_ids(config)],
+        "merge": [layout.hw_merge_report(e) for e in hw_ids],
     }
+
+
+def twin_pair_ids(config: Mapping[str, Any]) -> list[str]:
+    """The pairs of the `hardware.pairs` design, which the twin emulates. Their folders
+    are outputs of the twin's rule even with `hardware.logs_dir` set (then naming one
+    fails with a clear message instead of finding no rule)."""
+    return pairs.design_manifest(config)["pair_id"].tolist()
+
+
+def twin_log_folders(config: Mapping[str, Any]) -> list[str]:
+    return [str(Path(TWIN_LOGS_DIR) / f"hw-{p}") for p in twin_pair_ids(config)]
+
+
+# The per-recording jobs run batched, one job per command over every recording (a
+# process start-up costs about as much as one recording's work); each recording
+# keeps its own log file, named by the id the command gets.
+RECORDING_LOGS = "results/logs/hardware/{job}/{id}.log"
+
+
+def recording_logs(job: str, ids: list[str]) -> list[str]:
+    """Per-recording log files of the batched job `job` (emulate, merge, simulate)."""
+    return [RECORDING_LOGS.format(job=job, id=i) for i in ids]
 
 
 def final_targets(config: Mapping[str, Any]) -> list[str]:

@@ -14,6 +14,14 @@ HW_JOB = {
     for job in hwt.JOB_HARDWARE_KEYS
 }
 HW_PATHS = hwt.episode_paths(config) if HW_ON else {}
+HW_IDS = (
+    {"hw": hwt.hw_episode_ids(config), "pairs": hwt.pair_ids(config)} if HW_ON else {}
+)
+# The twin's pairs: those of the design (hardware.pairs), whatever logs_dir says.
+HW_TWIN = {
+    "pairs": hwt.twin_pair_ids(config) if HW_ON else [],
+    "folders": hwt.twin_log_folders(config) if HW_ON else [],
+}
 # The rules stay defined with the stage off; naming one of their outputs fails.
 HW_GUARD = refuse_unless(HW_ON, "hardware.enabled is false: the hardware stage is off")
 # With real recordings (hardware.logs_dir) the twin never runs; its folders lie in
@@ -105,80 +113,88 @@ rule hardware_plans:
         " --adapters-dir {params.adapters:q} --out {output:q} > {log:q} 2>&1"
 
 
+# The twin, the merge and the counterparts run batched: one job each over every
+# recording, as the simulator batches its episodes (a process start-up and its
+# imports cost about as much as one recording's work, and there are 36 of each).
+# Each recording still has its own output at the same path and its own log.
 rule hardware_emulate:
     input:
         plans=L.HW_PLANS,
         stage=HW_TWIN_GUARD,
     output:
-        directory(f"{L.TWIN_LOGS_DIR}/hw-{{pair_id}}"),
+        [directory(folder) for folder in HW_TWIN["folders"]],
     log:
-        "results/logs/hardware/emulate/{pair_id}.log",
+        job="results/logs/hardware/emulate.log",
+        pairs=hwt.recording_logs("emulate", HW_TWIN["pairs"]),
     benchmark:
-        "results/benchmarks/hardware/emulate/{pair_id}.tsv"
+        "results/benchmarks/hardware/emulate.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
     resources:
         mem_mb=3000,
-        runtime=20,
+        runtime=10 + 2 * len(HW_TWIN["pairs"]),
     params:
         cfg=HW_JOB["emulate"],
+        pairs=HW_TWIN["pairs"],
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
-        " emulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id:q}"
-        " --plans {input.plans:q}"
-        " --out {output:q} > {log:q} 2>&1"
+        " emulate --config-json {params.cfg:q} --pair-id {params.pairs:q}"
+        " --plans {input.plans:q} --out {output:q} --log {log.pairs:q} > {log.job:q} 2>&1"
 
 
 rule hardware_merge:
     input:
-        folder=hwt.log_folder_input(config),
+        folders=HW_PATHS.get("folders", []),
         stage=HW_GUARD,
     output:
-        episode=L.hw_episode_log("{hw_id}"),
-        report=L.hw_merge_report("{hw_id}"),
+        episodes=HW_PATHS.get("hw", []),
+        reports=HW_PATHS.get("merge", []),
     log:
-        "results/logs/hardware/merge/{hw_id}.log",
+        job="results/logs/hardware/merge.log",
+        recordings=hwt.recording_logs("merge", HW_IDS.get("hw", [])),
     benchmark:
-        "results/benchmarks/hardware/merge/{hw_id}.tsv"
+        "results/benchmarks/hardware/merge.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
     resources:
         mem_mb=2000,
-        runtime=10,
+        runtime=10 + len(HW_IDS.get("hw", [])),
     params:
         cfg=HW_JOB["merge"],
     shell:
-        "python -m coralplan.hardware merge --config-json {params.cfg:q} --folder {input.folder:q}"
-        " --out {output.episode:q} --report {output.report:q} > {log:q} 2>&1"
+        "python -m coralplan.hardware merge --config-json {params.cfg:q} --folder {input.folders:q}"
+        " --out {output.episodes:q} --report {output.reports:q} --log {log.recordings:q}"
+        " > {log.job:q} 2>&1"
 
 
 rule hardware_simulate:
     input:
         plans=L.HW_PLANS,
-        # Real recordings fix the counterpart's start pose (target-relative).
-        log=hwt.real_log_input(config),
+        # Real recordings fix the counterparts' start poses (target-relative).
+        logs=hwt.real_log_folders(config) if HW_ON else [],
         stage=HW_GUARD,
     output:
-        L.hw_sim_episode_log("simhw-{pair_id}"),
+        HW_PATHS.get("sim", []),
     log:
-        "results/logs/hardware/simulate/{pair_id}.log",
+        job="results/logs/hardware/simulate.log",
+        pairs=hwt.recording_logs("simulate", HW_IDS.get("pairs", [])),
     benchmark:
-        "results/benchmarks/hardware/simulate/{pair_id}.tsv"
+        "results/benchmarks/hardware/simulate.tsv"
     conda:
         "../envs/coralplan.yaml"
     threads: 1
     resources:
         mem_mb=3000,
-        runtime=20,
+        runtime=10 + 2 * len(HW_IDS.get("pairs", [])),
     params:
         cfg=HW_JOB["simulate"],
+        pairs=HW_IDS.get("pairs", []),
     shell:
         "MUJOCO_GL=${{MUJOCO_GL:-egl}} python -m coralplan.hardware --threads {threads}"
-        " simulate --config-json {params.cfg:q} --pair-id {wildcards.pair_id:q}"
-        " --plans {input.plans:q}"
-        " --out {output:q} > {log:q} 2>&1"
+        " simulate --config-json {params.cfg:q} --pair-id {params.pairs:q}"
+        " --plans {input.plans:q} --out {output:q} --log {log.pairs:q} > {log.job:q} 2>&1"
 
 
 rule hardware_merge_report:
