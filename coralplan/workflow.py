@@ -7,13 +7,13 @@ the section and the key path, and stop the run before any job.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import re
 from pathlib import Path
 from typing import Any
 
-import jsonschema
 import yaml
 
 from coralplan.layout import REPO_ROOT, TWIN_LOGS_DIR
@@ -25,8 +25,14 @@ class ConfigError(ValueError):
     """A config key is missing, unknown or of the wrong value."""
 
 
-def _with_defaults(validator_class):
-    validate_properties = validator_class.VALIDATORS["properties"]
+@functools.cache
+def _validator():
+    """The schema validator that fills in defaults. jsonschema is imported here: only
+    Snakemake validates, and every job imports this module for the rest."""
+    import jsonschema
+
+    base = jsonschema.Draft202012Validator
+    validate_properties = base.VALIDATORS["properties"]
 
     def set_defaults(validator, properties, instance, schema):
         if isinstance(instance, dict):
@@ -35,10 +41,7 @@ def _with_defaults(validator_class):
                     instance[name] = json.loads(json.dumps(subschema["default"]))
         yield from validate_properties(validator, properties, instance, schema)
 
-    return jsonschema.validators.extend(validator_class, {"properties": set_defaults})
-
-
-_Validator = _with_defaults(jsonschema.Draft202012Validator)
+    return jsonschema.validators.extend(base, {"properties": set_defaults})
 
 
 def load_schema(name: str, schema_dir: Path | None = None) -> dict:
@@ -238,7 +241,7 @@ def _check_logs_dir(logs_dir: str | None) -> None:
 
 
 def _check(instance: Any, schema: dict, where: str) -> None:
-    errors = sorted(_Validator(schema).iter_errors(instance), key=lambda e: list(e.path))
+    errors = sorted(_validator()(schema).iter_errors(instance), key=lambda e: list(e.path))
     if errors:
         lines = []
         for err in errors:

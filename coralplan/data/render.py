@@ -24,7 +24,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from dataclasses import dataclass, field  # noqa: E402
 
 import cv2  # noqa: E402
-import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from coralplan.world import optics  # noqa: E402
@@ -148,6 +147,10 @@ class World:
         fish = [rng.uniform(0.05, 0.14) for _ in range(N_FISH)]
         xml = self._xml(colonies, rocks, fish, image_size)
         sand = _sand_texture(np.random.default_rng([seed, 2]))
+        # Imported here: the planner's jobs import this module (pretraining renders) but
+        # most of them never render, and mujoco costs a job's start-up a tenth of a second.
+        import mujoco
+
         self.model = mujoco.MjModel.from_xml_string(xml, assets={"sand.png": sand})
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -258,6 +261,8 @@ class World:
     # ------------------------------------------------------------------ render
     def render(self, scene: Scene) -> np.ndarray:
         """Render one scene: HxWx3 uint8 after water and camera effects."""
+        import mujoco  # loaded by __init__ already
+
         m, d = self.model, self.data
         ox, oy = (POOL_X, 0.0) if scene.region == "pool" else scene.origin
         # Hide every movable object; pool targets stay in their layout.

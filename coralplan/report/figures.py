@@ -7,28 +7,26 @@ reads a file; the command in `coralplan.report.__main__` does.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from coralplan import vocab  # noqa: E402
-from coralplan.io import atomic_path  # noqa: E402
-from coralplan.scoring.masks import iou_rle, rle_decode  # noqa: E402
-from coralplan.scoring.metrics import (  # noqa: E402
+from coralplan import vocab
+from coralplan.io import atomic_path
+from coralplan.scoring.masks import iou_rle, rle_decode
+from coralplan.scoring.metrics import (
     evaluated_frames,
     four_way_counts,
     orbit_span_deg,
 )
-from coralplan.tables import ordered_levels  # noqa: E402
+from coralplan.tables import ordered_levels
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 # The paper's palette (coralplan.tex \definecolor).
 TEAL, BLUE, SAND, GREY = "#1d9e75", "#3465a4", "#d69840", "#5a6068"
@@ -41,17 +39,29 @@ PLATFORM_LABELS = {
     "hardware": "physical ROV",
 }
 
-matplotlib.rcParams.update(
-    {
-        "svg.hashsalt": "coralplan",  # fixed ids, so SVG output is reproducible too
-        "pdf.fonttype": 42,
-        "font.size": 8,
-        "axes.titlesize": 9,
-        "axes.spines.top": False,
-        "axes.spines.right": False,
-        "savefig.bbox": "tight",
-    }
-)
+
+@functools.cache
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, in the figures' style. Imported on first
+    use: the report's other commands (compare, verify, ...) draw nothing, and
+    matplotlib is most of their start-up."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    matplotlib.rcParams.update(
+        {
+            "svg.hashsalt": "coralplan",  # fixed ids, so SVG output is reproducible too
+            "pdf.fonttype": 42,
+            "font.size": 8,
+            "axes.titlesize": 9,
+            "axes.spines.top": False,
+            "axes.spines.right": False,
+            "savefig.bbox": "tight",
+        }
+    )
+    return plt
 
 
 class FigureInputError(ValueError):
@@ -86,7 +96,7 @@ def save_figure(
         with atomic_path(path, suffix=f".{fmt}") as tmp:
             fig.savefig(tmp, format=fmt, dpi=dpi, metadata=meta)
         out.append(path)
-    plt.close(fig)
+    pyplot().close(fig)
     return out
 
 
@@ -160,7 +170,7 @@ def orbit_sweep(
     )
     lo = float(unwrapped.loc[scored.index].min())
     hi = lo + span
-    fig, ax = plt.subplots(figsize=(4.0, 2.8), layout="constrained")
+    fig, ax = pyplot().subplots(figsize=(4.0, 2.8), layout="constrained")
     ax.plot(frames["t"], unwrapped, color=GREY, lw=0.8, alpha=0.5, label="all frames")
     ax.plot(scored["t"], unwrapped.loc[scored.index], color=TEAL, lw=1.4, label="evaluated frames")
     ax.axhspan(lo, hi, color=TEAL, alpha=0.10, lw=0, label="achieved span")
@@ -201,7 +211,7 @@ def orbit_sweep(
 
 def _not_executed_panel(episode: Mapping[str, Any]) -> Figure:
     """The orbit-sweep panel of an episode whose plan was not executable: no motion."""
-    fig, ax = plt.subplots(figsize=(4.0, 2.8), layout="constrained")
+    fig, ax = pyplot().subplots(figsize=(4.0, 2.8), layout="constrained")
     ax.set_axis_off()
     predicted = episode.get("predicted_primitive") or "no parseable primitive"
     ax.text(
@@ -240,11 +250,11 @@ def kc_counts(scores: pd.DataFrame) -> tuple[int, int, int, int]:
 def kc_panel(sim: pd.DataFrame, hw: pd.DataFrame, hw_label: str) -> Figure:
     """2x2 target-keeping / coverage verdict counts for simulation and hardware."""
     panels = (("simulation", kc_counts(sim), len(sim)), (hw_label, kc_counts(hw), len(hw)))
-    fig, axes = plt.subplots(1, 2, figsize=(6.0, 2.8), layout="constrained")
+    fig, axes = pyplot().subplots(1, 2, figsize=(6.0, 2.8), layout="constrained")
     for ax, (title, counts, n) in zip(axes, panels, strict=True):
         for i, ((cell, meaning, colour), count) in enumerate(zip(KC_CELLS, counts, strict=True)):
             r, c = divmod(i, 2)
-            ax.add_patch(plt.Rectangle((c, 1 - r), 1, 1, color=colour, alpha=0.18, lw=0))
+            ax.add_patch(pyplot().Rectangle((c, 1 - r), 1, 1, color=colour, alpha=0.18, lw=0))
             ax.text(c + 0.5, 1.5 - r + 0.2, cell, ha="center", va="center", fontsize=7)
             ax.text(
                 c + 0.5, 1.5 - r, str(count), ha="center", va="center", fontsize=13, weight="bold"
@@ -285,7 +295,7 @@ def sensitivity(
     table = completion_table(scores_by_setting)
     settings = list(scores_by_setting)
     groups = list(dict.fromkeys(table["group"]))
-    fig, ax = plt.subplots(figsize=(4.6, 2.6))
+    fig, ax = pyplot().subplots(figsize=(4.6, 2.6))
     width = 0.8 / len(groups)
     x = np.arange(len(settings))
     for i, group in enumerate(groups):
@@ -335,7 +345,7 @@ def completion_by_condition(
     levels in the order of `orders` (condition -> the config's level list)."""
     _need(scores, ["reference_primitive", "O", *CONDITIONS], "scores")
     orders = orders or {}
-    fig, axes = plt.subplots(
+    fig, axes = pyplot().subplots(
         1, len(CONDITIONS), figsize=(7.0, 2.6), sharey=True, layout="constrained"
     )
     groups = [p for p in vocab.PRIMITIVES if p in set(scores["reference_primitive"])]
@@ -381,7 +391,7 @@ def confusion(reference: pd.Series, predicted: pd.Series) -> pd.DataFrame:
 
 def confusion_matrices(panels: Mapping[str, tuple[pd.Series, pd.Series]], model: str) -> Figure:
     """One confusion matrix per split (`panels`: split -> (reference, predicted))."""
-    fig, axes = plt.subplots(
+    fig, axes = pyplot().subplots(
         1, len(panels), figsize=(3.2 * len(panels), 2.8), squeeze=False, layout="constrained"
     )
     for ax, (split, (ref, pred)) in zip(axes[0], panels.items(), strict=True):
@@ -433,10 +443,10 @@ def choose_trajectory_episodes(scores: pd.DataFrame) -> list[str]:
 
 def _draw_tank(ax, pool_m: tuple[float, float], footprints: Mapping[str, np.ndarray]) -> None:
     hl, hw = pool_m[0] / 2, pool_m[1] / 2
-    ax.add_patch(plt.Rectangle((-hl, -hw), 2 * hl, 2 * hw, fill=False, ec=GREY, lw=2.0))
+    ax.add_patch(pyplot().Rectangle((-hl, -hw), 2 * hl, 2 * hw, fill=False, ec=GREY, lw=2.0))
     for tid, poly in footprints.items():
         poly = np.asarray(poly, float)
-        ax.add_patch(plt.Polygon(poly, closed=True, fc=SAND, ec="#8a5a1c", alpha=0.55, lw=0.6))
+        ax.add_patch(pyplot().Polygon(poly, closed=True, fc=SAND, ec="#8a5a1c", alpha=0.55, lw=0.6))
         cx, cy = poly.mean(axis=0)
         ax.text(cx, cy, tid, ha="center", va="center", fontsize=6, clip_on=True)
 
@@ -457,7 +467,7 @@ def trajectories(
         _need(frames, ["cam_x", "cam_y", "cmd_x", "cmd_y", "veh_x", "veh_y"],
               f"episode {meta.get('episode_id')} frames")  # fmt: skip
     n = len(episodes) + 1
-    fig, axes = plt.subplots(1, n, figsize=(2.6 * n + 1.4, 3.0), layout="constrained")
+    fig, axes = pyplot().subplots(1, n, figsize=(2.6 * n + 1.4, 3.0), layout="constrained")
     colours = [TEAL, BLUE, SAND, GREY]
     overview = axes[0]
     _draw_tank(overview, pool_m, footprints)
@@ -641,7 +651,7 @@ def failures(
     failing measure over the scored frames against its threshold (`criteria`: the main
     setting's `metrics.Criteria`). A kind without an episode says so."""
     per_kind = max([1, *(len(v) for v in chosen.values())])
-    fig, axes = plt.subplots(
+    fig, axes = pyplot().subplots(
         len(FAILURE_KINDS), 2 * per_kind, figsize=(3.3 * per_kind + 0.4, 1.75 * len(FAILURE_KINDS)),
         squeeze=False, layout="constrained", gridspec_kw={"width_ratios": [1, 1.5] * per_kind},
     )  # fmt: skip
