@@ -39,12 +39,13 @@ QWEN = "transformers.models.qwen2_5_vl.modeling_qwen2_5_vl"  # the planner's mod
 LAZY = {
     "report fig-*": ("matplotlib.pyplot",),
     "data records": ("mujoco",),
-    "planner pretrain": ("mujoco", "torch", QWEN),
+    "planner pretrain-data": ("mujoco",),
+    "planner pretrain": ("torch", QWEN),
     "planner train": ("torch", QWEN, "peft"),
     "planner predict": ("torch", QWEN, "peft"),
     "planner diagnostics": ("torch", QWEN, "peft", "sklearn.linear_model"),
     "planner score": ("sklearn.metrics",),
-    "sim plans": ("torch", QWEN, "peft"),
+    "sim plans": ("torch", QWEN, "peft"),  # an adapter planner's (the reference needs none)
     "hardware plans": ("torch", QWEN, "peft"),
     "sim scene": ("mujoco",),
     "sim frames": ("mujoco",),
