@@ -37,6 +37,17 @@ def test_dry_run_of_every_profile(tree, configfile):
     assert result.returncode == 0, result.stderr[-2000:]
 
 
+def test_a_batched_hardware_output_of_a_stage_left_out_names_the_stage(tree, tmp_path):
+    # The batched rules (one job over every recording) keep their per-recording outputs
+    # with the stage off, so naming one refuses with the reason, not "no rule".
+    off = tmp_path / "off.yaml"
+    off.write_text("hardware:\n  enabled: false\n")
+    out = "results/hardware/episodes/hw-P001.parquet"
+    result = run_snakemake(tree, "-n", out, "--configfile", "config/ci.yaml", str(off))
+    assert result.returncode != 0
+    assert "the hardware stage is off" in result.stdout + result.stderr
+
+
 def test_paper_profile_needs_the_base_model_folder(tree, tmp_path):
     missing = run_snakemake(tree, "-n", "--quiet", "rules", "--configfile", "config/paper.yaml")
     assert missing.returncode != 0

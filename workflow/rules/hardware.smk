@@ -13,15 +13,15 @@ HW_JOB = {
     job: json.dumps(hwt.job_config(config, job), sort_keys=True)
     for job in hwt.JOB_HARDWARE_KEYS
 }
-HW_PATHS = hwt.episode_paths(config) if HW_ON else {}
+# Per-recording paths of the batched rules. With the stage off they are still known
+# from the config alone (the twin's design), so naming one gets the guard's message.
+HW_KNOWN = HW_ON or not hwt.uses_real_logs(config)
+HW_PATHS = hwt.episode_paths(config) if HW_KNOWN else {}
 HW_IDS = (
-    {"hw": hwt.hw_episode_ids(config), "pairs": hwt.pair_ids(config)} if HW_ON else {}
+    {"hw": hwt.hw_episode_ids(config), "pairs": hwt.pair_ids(config)} if HW_KNOWN else {}
 )
 # The twin's pairs: those of the design (hardware.pairs), whatever logs_dir says.
-HW_TWIN = {
-    "pairs": hwt.twin_pair_ids(config) if HW_ON else [],
-    "folders": hwt.twin_log_folders(config) if HW_ON else [],
-}
+HW_TWIN = {"pairs": hwt.twin_pair_ids(config), "folders": hwt.twin_log_folders(config)}
 # The rules stay defined with the stage off; naming one of their outputs fails.
 HW_GUARD = refuse_unless(HW_ON, "hardware.enabled is false: the hardware stage is off")
 # With real recordings (hardware.logs_dir) the twin never runs; its folders lie in
@@ -173,7 +173,7 @@ rule hardware_simulate:
     input:
         plans=L.HW_PLANS,
         # Real recordings fix the counterparts' start poses (target-relative).
-        logs=hwt.real_log_folders(config) if HW_ON else [],
+        logs=hwt.real_log_folders(config) if HW_KNOWN else [],
         stage=HW_GUARD,
     output:
         HW_PATHS.get("sim", []),
