@@ -18,7 +18,9 @@ HW_JOB = {
 HW_KNOWN = HW_ON or not hwt.uses_real_logs(config)
 HW_PATHS = hwt.episode_paths(config) if HW_KNOWN else {}
 HW_IDS = (
-    {"hw": hwt.hw_episode_ids(config), "pairs": hwt.pair_ids(config)} if HW_KNOWN else {}
+    {"hw": hwt.hw_episode_ids(config), "pairs": hwt.pair_ids(config)}
+    if HW_KNOWN
+    else {}
 )
 # The twin's pairs: those of the design (hardware.pairs), whatever logs_dir says.
 HW_TWIN = {"pairs": hwt.twin_pair_ids(config), "folders": hwt.twin_log_folders(config)}
