@@ -5,8 +5,10 @@ their merge in <= 4 min (two jobs at a time, as the workflow runs them).
 
 Measured here, per pair: the twin episode (plant + sensors + log writing), the
 merge (read, time sync, projection of the reference masks, Parquet), frames
-and mocap samples; then the projected stage time ((start-up + mean twin + mean
-merge) x pairs / 2 parallel jobs, plus the frames and batched plans jobs)
+and mocap samples; then the projected stage time (the frames and batched plans
+jobs, then one batched twin job and one batched merge job over every pair:
+2 start-ups + (mean twin + mean merge) x pairs; the counterparts' job runs on the
+other core)
 and the paired scoring of what was written.
 The planner is the configured one unless `--planner keyword` (no trained
 adapter needed). Timings under CPU contention are meaningless: run it on an
@@ -104,14 +106,14 @@ def main() -> None:
         t_score = time.perf_counter() - t0
     start = startup_s()
     n_all = len(manifest)
-    per = start + float(np.mean(t_twin)) + start + float(np.mean(t_merge))
+    per = float(np.mean(t_twin)) + float(np.mean(t_merge))
     fixed = start + t_frames + start + t_plans  # one frames job (all pairs), one plans job
     print(f"pairs measured {len(pair_ids)} of {n_all}; mean frames {np.mean(frames):.0f}, "
           f"mean mocap samples {np.mean(samples):.0f}")  # fmt: skip
     print(f"mean twin {np.mean(t_twin):.2f} s, mean merge {np.mean(t_merge):.2f} s, "
           f"process start-up {start:.2f} s")  # fmt: skip
-    projected = fixed + per * n_all / 2
-    print(f"projected: {n_all} twin logs + merges on 2 parallel jobs: {projected / 60:.2f} min "
+    projected = fixed + 2 * start + per * n_all  # hardware_emulate, then hardware_merge
+    print(f"projected: {n_all} twin logs + merges in 2 batched jobs: {projected / 60:.2f} min "
           f"(target <= 4 min) {'OK' if projected <= 240 else 'OVER'}")  # fmt: skip
     print(f"paired scoring of {len(pair_ids)} pairs: {t_score:.2f} s")
 
