@@ -34,6 +34,7 @@ def one_run(config_path: str | None, lr: float, seed: int, out: Path, base: str 
 
     pin_threads(cfg["threads"])
     torch.use_deterministic_algorithms(True, warn_only=True)
+    from coralplan import layout
     from coralplan.planner import api
     from coralplan.planner import targets as PT
     from coralplan.planner.data import read_split, scorable, training_records
@@ -41,7 +42,7 @@ def one_run(config_path: str | None, lr: float, seed: int, out: Path, base: str 
     from coralplan.planner.predict import parsed_table, run_planner
     from coralplan.planner.train import train_adapter
 
-    splits = REPO / PT.SPLITS_DIR
+    splits = REPO / layout.SPLITS_DIR
     base_dir = Path(base) if base else REPO / PT.base_dir(config)
     records = training_records(
         read_split(splits / "train.parquet"), read_split(splits / "physical.parquet")

@@ -271,11 +271,11 @@ planner:
   seeds: [42, 43, 44]
   settings: [full, instruction_only, image_only]
   lora: {r: 16, alpha: 32, dropout: 0.0}
-  # Tiny profile: lr 3e-3, re-measured on the pretrained base (benchmarks/
-  # planner_lr_sweep.py, seed 42 full model, 5 epochs, scored on the VALIDATION
-  # split, 2026-12-15): val Prim / Exact / Plan-F1 = 43.9/3.3/32.2 at 3e-4,
-  # 57.8/9.4/41.7 at 1e-3, 72.8/17.8/54.7 at 3e-3, 31.1/1.7/15.2 at 1e-2
-  # (random init, same tokenizer, 3e-3: 70.0/8.9/46.0).
+  # Tiny profile: lr 3e-3, re-measured on the pretrained base with the tokenizer
+  # that drops whitespace (benchmarks/planner_lr_sweep.py, seed 42 full model,
+  # 5 epochs, scored on the VALIDATION split, 2026-12-17): val Prim / Exact /
+  # Plan-F1 = 49.4/21.7/42.3 at 3e-4, 71.7/33.9/63.6 at 1e-3, 79.4/48.3/71.3 at
+  # 3e-3, 37.8/7.2/17.3 at 1e-2 (2026-12-15, the earlier base: best also 3e-3).
   # The paper's 5 epochs (2 left the random-init base undertrained); paper: 1e-4, 5.
   train: {lr: 0.003, epochs: 5, batch_size: 8, max_steps: null, log_every: 20}
   compute: {device: auto, dtype: float32}
