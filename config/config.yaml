@@ -246,13 +246,11 @@ planner:
     initializer_range: 0.1 # 0.02 does not learn under LoRA alone
   # Pretraining of the tiny base on a corpus of its own (captioned renders from
   # its own seed, inspection text from resources/pretrain/lexicon.yaml; no
-  # CoralVLM record). Sized to the 4-minute budget of the stage on 2 idle cores,
-  # estimated from CPU time measured on one thread of a loaded machine
-  # (2026-12-17): a vision step (16 augmented renders) 0.15 s, a caption step
-  # 0.35 s, a text step 0.125 s, so 6 vision passes (300 steps, ~45 s) and 5
-  # caption/text passes (1000 steps, ~180 s) are ~3.8 min of one core, ~2.5 min
-  # on two, plus ~0.5 min to render the corpus. lr is an assumption (a common
-  # value for small transformers trained from scratch).
+  # CoralVLM record). Budget: 4 minutes of job time for the stage. Measured in
+  # the cold default run on the idle 2-core machine (2026-12-17, 1 thread):
+  # corpus 23 s, 6 vision passes (300 steps) 26 s, 5 caption/text passes
+  # (1000 steps) 60 s, the pretraining job 96 s in all. lr is an assumption (a
+  # common value for small transformers trained from scratch).
   pretrain:
     seed: 4242
     images: 800
