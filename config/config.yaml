@@ -3,9 +3,11 @@
 # in config/README.md and validated against workflow/schemas/ when the
 # Snakefile is parsed.
 
-# Cap on BLAS/torch/OpenMP threads inside one job; results that depend on the
-# thread count (training) are reproducible only with the same value.
-threads_per_job: 2
+# Threads of the sim and hardware stages' planner-inference jobs (sim_plans,
+# hardware_plans); every other job of those stages runs one thread. 1: on two
+# cores a 2-thread job holds the whole machine, so the executor-only cohort's
+# plans waited for one (measured 2026-12-17, docs/running.md).
+threads_per_job: 1
 
 data:
   source: procedural # procedural | release

@@ -6,8 +6,8 @@ properties:
   threads_per_job:
     type: integer
     minimum: 1
-    default: 2
-    description: threads for torch/BLAS/OpenMP inside one job
+    default: 1
+    description: threads of the sim and hardware planner-inference jobs (sim_plans, hardware_plans)
   data: {type: object}
   planner: {type: object}
   sim: {type: object}
