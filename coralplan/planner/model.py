@@ -152,11 +152,6 @@ def prompt_texts() -> list[str]:
     ]
 
 
-def interface_texts() -> list[str]:
-    """The prompt and every serialised plan: the interface every tokenizer must cover."""
-    return [*prompt_texts(), *all_plan_answers()]
-
-
 def tokenizer_texts(texts: list[str]) -> list[str]:
     """What the tiny base's tokenizer is trained on: `texts`, every plan once, and the prompt
     template as often as the texts (every prompt the base reads carries it), so the

@@ -52,6 +52,7 @@ from coralplan.data.render import World
 from coralplan.io import write_parquet
 from coralplan.layout import RESOURCES
 from coralplan.planner.data import length_grouped_batches, load_image
+from coralplan.planner.train import apply_gradients
 from coralplan.world.corals import GROWTH_FORMS, POOL_TARGETS
 
 log = logging.getLogger("coralplan.planner.pretrain")
@@ -341,16 +342,16 @@ def augment(rng: np.random.Generator, image: np.ndarray) -> np.ndarray:
     return np.clip(np.round(x), 0, 255).astype(np.uint8)
 
 
-def vision_features(model, pixel_values, grid_thw):
+def vision_tokens(model, pixel_values, grid_thw):
     """The vision tower's merged output, one (tokens, hidden) tensor per image."""
     return model.get_image_features(pixel_values, grid_thw, return_dict=True).pooler_output
 
 
-def pooled_vision(model, pixel_values, grid_thw):
-    """Mean over image tokens of the vision tower's merged output, (images, hidden)."""
+def mean_pool(tokens):
+    """Mean over each image's tokens, (images, hidden)."""
     import torch
 
-    return torch.stack([f.mean(dim=0) for f in vision_features(model, pixel_values, grid_thw)])
+    return torch.stack([f.mean(dim=0) for f in tokens])
 
 
 def attribute_heads(model):
@@ -394,13 +395,8 @@ def vision_stage(model, processor, images, labels, heads, cfg: dict) -> dict:
         for first in range(0, len(order), batch):
             idx = order[first : first + batch]
             vis = processor.pixels([augment(rng, images[i]) for i in idx])
-            pooled = pooled_vision(model, vis["pixel_values"], vis["image_grid_thw"])
-            loss = attribute_loss(heads, pooled, labels, idx)
-            optim.zero_grad(set_to_none=True)
-            loss.backward()
-            optim.step()
-            sched.step()
-            losses.append(loss.item())
+            pooled = mean_pool(vision_tokens(model, vis["pixel_values"], vis["image_grid_thw"]))
+            losses.append(apply_gradients(optim, sched, attribute_loss(heads, pooled, labels, idx)))
             step += 1
             if step % int(cfg["log_every"]) == 0 or step == total:
                 log.info(
@@ -484,23 +480,18 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
                 inputs["image_grid_thw"] = torch.stack([grids[i] for i in idx])
                 # One pass of the vision tower feeds both losses (gradients flow through
                 # the encoder outputs as through the pixels).
-                feats = vision_features(
+                tokens = vision_tokens(
                     model, torch.cat([pixels[i] for i in idx]), inputs["image_grid_thw"]
                 )
                 inputs["mm_encoder_outputs"] = {
-                    "image": BaseModelOutputWithPooling(pooler_output=feats)
+                    "image": BaseModelOutputWithPooling(pooler_output=tokens)
                 }
                 loss = model(**inputs).loss
-                pooled = torch.stack([f.mean(dim=0) for f in feats])
-                loss = loss + attribute_loss(heads, pooled, labels, idx)
+                loss = loss + attribute_loss(heads, mean_pool(tokens), labels, idx)
             else:
                 inputs = processor.collate([txt_examples[i] for i in idx], with_labels=True)
                 loss = model(**inputs).loss
-            optim.zero_grad(set_to_none=True)
-            loss.backward()
-            optim.step()
-            sched.step()
-            losses[kind].append(loss.item())
+            losses[kind].append(apply_gradients(optim, sched, loss))
             step += 1
             if step % int(cfg["log_every"]) == 0 or step == total:
                 log.info(

@@ -58,14 +58,18 @@ class Example(NamedTuple):
     features: torch.Tensor | None
 
 
-def optimiser_step(model, optim, sched, inputs) -> float:
-    """One training step on a collated batch; returns its loss."""
-    loss = model(**inputs).loss
+def apply_gradients(optim, sched, loss) -> float:
+    """Backpropagate `loss`, take one optimiser and one schedule step; returns the loss."""
     optim.zero_grad(set_to_none=True)
     loss.backward()
     optim.step()
     sched.step()
     return loss.item()
+
+
+def optimiser_step(model, optim, sched, inputs) -> float:
+    """One training step on a collated batch; returns its loss."""
+    return apply_gradients(optim, sched, model(**inputs).loss)
 
 
 def encode_examples(base, processor, images, prompts, answers) -> list[Example]:

@@ -7,29 +7,19 @@ import json
 import os
 
 import pytest
-import yaml
 
 from coralplan.hardware import twin
 from coralplan.hardware.__main__ import main
 from coralplan.hardware.targets import job_config
-from coralplan.layout import REPO_ROOT
-from coralplan.workflow import validate_config
+
+from .twincfg import small_twin_config
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 @pytest.fixture(scope="module")
 def config():
-    with open(REPO_ROOT / "config" / "config.yaml", encoding="utf-8") as fh:
-        cfg = yaml.safe_load(fh)
-    cfg["sim"].update(
-        planners=[{"name": "keyword", "kind": "keyword"}],
-        camera={"width": 80, "height": 60, "rate_hz": 4.0},
-        mapper={"patch": {"hold_s": 2.0}},
-        episode={"tail_s": 0.5, "idle_s": 2.0},
-    )
-    cfg["hardware"]["pairs"] = {"targets": ["T1"], "primitives": ["patch"], "repetitions": 2}
-    return validate_config(cfg)
+    return small_twin_config(2)
 
 
 def _files(folder):

@@ -6,29 +6,19 @@ import os
 
 import numpy as np
 import pytest
-import yaml
 
 from coralplan.hardware import logformat, paired, twin
 from coralplan.hardware.merge import MergeSettings, merge_log
-from coralplan.layout import REPO_ROOT
 from coralplan.sim.navigation import dropouts
-from coralplan.workflow import validate_config
+
+from .twincfg import small_twin_config
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 @pytest.fixture(scope="module")
 def config():
-    with open(REPO_ROOT / "config" / "config.yaml", encoding="utf-8") as fh:
-        cfg = yaml.safe_load(fh)
-    cfg["sim"].update(
-        planners=[{"name": "keyword", "kind": "keyword"}],
-        camera={"width": 80, "height": 60, "rate_hz": 4.0},
-        mapper={"patch": {"hold_s": 2.0}},
-        episode={"tail_s": 0.5, "idle_s": 2.0},
-    )
-    cfg["hardware"]["pairs"] = {"targets": ["T1"], "primitives": ["patch"], "repetitions": 1}
-    return validate_config(cfg)
+    return small_twin_config(1)
 
 
 def _plans(config, tmp_path):

@@ -1,6 +1,5 @@
 """Held-out operator phrasings, raw colour baseline and bootstrap intervals of the probes."""
 
-import re
 from pathlib import Path
 
 import numpy as np
@@ -13,16 +12,9 @@ from coralplan.planner import diagnostics as D
 from coralplan.planner import pretrain as P
 from coralplan.sim import manifest
 from coralplan.workflow import validate_config
+from tests.textgrams import four_grams
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def _four_grams(text: str) -> set[tuple[str, ...]]:
-    grams = set()
-    for part in re.split(r"\{[^}]*\}", text.lower()):
-        words = re.findall(r"[a-z0-9']+", part)
-        grams |= {tuple(words[i : i + 4]) for i in range(len(words) - 3)}
-    return grams
 
 
 def test_heldout_phrasings_are_their_own():
@@ -34,10 +26,10 @@ def test_heldout_phrasings_are_their_own():
     templates = [t for v in (grammar._EXPLICIT, grammar._IMPLICIT) for ts in v.values() for t in ts]
     others = [*templates, *grammar._AMBIGUOUS, *corpus["text"]]
     others += [t for ts in manifest.task_texts(config["sim"]).values() for t in ts]
-    theirs = set().union(*map(_four_grams, others))
+    theirs = set().union(*map(four_grams, others))
     for prim, phrasings in held.items():
         for text in phrasings:
-            assert not _four_grams(text) & theirs, (prim, text)
+            assert not four_grams(text) & theirs, (prim, text)
 
 
 def test_heldout_pairs_use_images_of_the_phrasings_primitive():

@@ -4,6 +4,7 @@ import pytest
 
 from coralplan.sim import manifest, targets
 from coralplan.workflow import ConfigError
+from tests.textgrams import four_grams
 
 from .simcfg import config
 
@@ -31,17 +32,6 @@ def test_default_manifest_has_144_rows_in_three_groups():
     assert set(df.loc[~df["labelled"], "task_text"]) <= set(phrasings["unlabelled"])
 
 
-def _four_grams(text: str) -> set[tuple[str, ...]]:
-    """Word 4-grams of a template, never across a {slot}."""
-    import re
-
-    grams = set()
-    for part in re.split(r"\{[^}]*\}", text.lower()):
-        words = re.findall(r"[a-z0-9']+", part)
-        grams |= {tuple(words[i : i + 4]) for i in range(len(words) - 3)}
-    return grams
-
-
 def test_task_texts_are_independent_of_both_generator_grammars():
     from coralplan.data import grammar
     from coralplan.planner.pretrain import load_lexicon
@@ -51,10 +41,10 @@ def test_task_texts_are_independent_of_both_generator_grammars():
     text = load_lexicon()["text"]
     templates += [t for key in ("request", "meaning") for ts in text[key].values() for t in ts]
     templates += [t for ts in text["templates"].values() for t in ts]
-    theirs = set().union(*map(_four_grams, templates))
+    theirs = set().union(*map(four_grams, templates))
     for key, phrasings in manifest.task_texts(config()["sim"]).items():
         for phrasing in phrasings:
-            shared = _four_grams(phrasing) & theirs
+            shared = four_grams(phrasing) & theirs
             assert not shared, (key, phrasing, shared)
 
 
