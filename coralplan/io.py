@@ -10,7 +10,6 @@ gives the same bytes.
 from __future__ import annotations
 
 import contextlib
-import glob
 import json
 import os
 import shutil
@@ -31,8 +30,15 @@ def _partial_prefix(dest: Path) -> str:
 def remove_partials(dest: Path) -> None:
     """Remove what a killed writer of `dest` left (SIGKILL skips the cleanup below), so
     a rerun after a hard kill leaves the same files as an uninterrupted run. Snakemake
-    never runs two jobs writing one output, so no live writer's file is removed."""
-    for partial in dest.parent.glob(glob.escape(_partial_prefix(dest)) + "*"):
+    never runs two jobs writing one output, so no live writer's file is removed.
+    A plain prefix test over one directory scan: a pathlib glob matches every entry
+    with a regular expression, quadratic over a batch filling one folder (2,674
+    images: 6 s)."""
+    prefix = _partial_prefix(dest)
+    with os.scandir(dest.parent) as entries:
+        names = [e.name for e in entries if e.name.startswith(prefix)]
+    for name in names:
+        partial = dest.parent / name
         if partial.is_dir() and not partial.is_symlink():
             shutil.rmtree(partial)
         else:

@@ -17,6 +17,7 @@ from coralplan.hardware.paired import hardware_label, run_paired
 from coralplan.hardware.pairs import PairingError
 from coralplan.io import write_text
 from coralplan.provenance import provenance
+from coralplan.sim.episode import PoolSim
 from coralplan.tables import render_csv, render_md
 from coralplan.workflow import load_config
 
@@ -91,10 +92,15 @@ def cmd_emulate(args: argparse.Namespace) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> None:
-    for pair_id, out, log_path in batch_items(args.pair_id, args.out, args.log):
-        with item_log(log_path):
-            twin.simulate_counterpart(args.config, pair_id, Path(out), Path(args.plans))
-            log.info("%s: simulated counterpart %s", pair_id, out)
+    # One compiled pool and renderer for the batch, as the simulator's batches.
+    pool = PoolSim(args.config["sim"])
+    try:
+        for pair_id, out, log_path in batch_items(args.pair_id, args.out, args.log):
+            with item_log(log_path):
+                twin.simulate_counterpart(args.config, pair_id, Path(out), Path(args.plans), pool)
+                log.info("%s: simulated counterpart %s", pair_id, out)
+    finally:
+        pool.close()
 
 
 def cmd_inspect(args: argparse.Namespace) -> None:

@@ -112,14 +112,20 @@ def planned_episodes(config: Mapping[str, Any]) -> list[tuple[str, str]]:
     return episodes
 
 
-def counterpart_pool(config: Mapping[str, Any], pair: Mapping[str, Any]) -> sim_episode.PoolSim:
-    """The simulator's pool for a pair's simulated side.
+def counterpart_pool(
+    config: Mapping[str, Any],
+    pair: Mapping[str, Any],
+    pool: sim_episode.PoolSim | None = None,
+) -> sim_episode.PoolSim:
+    """The simulator's pool for a pair's simulated side: `pool` when given (one
+    compiled pool and renderer serve every pair, as in a simulator batch: each
+    episode starts from `PoolSim.reset` and its own lighting), else a new one.
 
     For a real recording the start pose is the recording's measured
     target-relative start (the same initial layout, whatever the pool's mocap
     frame); for the twin both sides use the pair's seeded start pose.
     """
-    pool = sim_episode.PoolSim(config["sim"])
+    pool = pool or sim_episode.PoolSim(config["sim"])
     if uses_real_logs(config):
         settings = MergeSettings.from_config(config)
         recording = read_recording(log_folder(config, pair["hw_episode_id"]), settings.bag)
@@ -132,21 +138,23 @@ def counterpart_pool(config: Mapping[str, Any], pair: Mapping[str, Any]) -> sim_
 def write_frames(config: Mapping[str, Any], out_dir: Path) -> pd.DataFrame:
     """Initial on-board frame of every planned episode (PNG) and their task texts."""
     rows = []
-    for pair_id, episode_id in planned_episodes(config):
-        pair = pair_row(config, pair_id)
-        row = episode_row(config, pair, episode_id)
-        if episode_id == pair["sim_episode_id"]:
-            pool = counterpart_pool(config, pair)
-            try:
-                image = sim_episode.initial_frame(pool, row)
-            finally:
-                pool.close()
-        else:
-            image = twin_initial_frame(config, pair_id)
-        with atomic_path(Path(out_dir) / f"{episode_id}.png", suffix=".png") as tmp:
-            if not cv2.imwrite(str(tmp), image[..., ::-1]):
-                raise OSError(f"could not write the initial frame of {episode_id}")
-        rows.append({"episode_id": episode_id, "pair_id": pair_id, "task_text": row["task_text"]})
+    shared = sim_episode.PoolSim(config["sim"])  # every pair's simulated side
+    try:
+        for pair_id, episode_id in planned_episodes(config):
+            pair = pair_row(config, pair_id)
+            row = episode_row(config, pair, episode_id)
+            if episode_id == pair["sim_episode_id"]:
+                image = sim_episode.initial_frame(counterpart_pool(config, pair, shared), row)
+            else:
+                image = twin_initial_frame(config, pair_id)
+            with atomic_path(Path(out_dir) / f"{episode_id}.png", suffix=".png") as tmp:
+                if not cv2.imwrite(str(tmp), image[..., ::-1]):
+                    raise OSError(f"could not write the initial frame of {episode_id}")
+            rows.append(
+                {"episode_id": episode_id, "pair_id": pair_id, "task_text": row["task_text"]}
+            )
+    finally:
+        shared.close()
     table = pd.DataFrame(rows)
     write_parquet(Path(out_dir) / "frames.parquet", table)
     return table
@@ -181,17 +189,25 @@ def plan_of(plans_path: Path, episode_id: str) -> dict[str, Any]:
 
 
 def simulate_counterpart(
-    config: Mapping[str, Any], pair_id: str, out: Path, plans_path: Path
+    config: Mapping[str, Any],
+    pair_id: str,
+    out: Path,
+    plans_path: Path,
+    pool: sim_episode.PoolSim | None = None,
 ) -> None:
-    """The simulated side of a pair: the simulator's own episode runner, unchanged."""
+    """The simulated side of a pair: the simulator's own episode runner, unchanged.
+    A batch passes one `pool` for all its pairs (`counterpart_pool`); without one
+    the pair gets its own, closed after the run."""
     pair = pair_row(config, pair_id)
     row = episode_row(config, pair, pair["sim_episode_id"])
     plan = plan_of(plans_path, row["episode_id"])
-    pool = counterpart_pool(config, pair)
+    own = pool is None
+    pool = counterpart_pool(config, pair, pool)
     try:
         frame_log, meta = sim_episode.run_episode(pool, row, plan, planner_spec(config)["name"])
     finally:
-        pool.close()
+        if own:
+            pool.close()
     # The pair's layout: the sim layout plus this repetition's start pose.
     meta.update(layout_id=pair["layout_id"], pair_id=pair_id, repetition=int(pair["repetition"]))
     write_parquet(out, sim_episode.log_table(frame_log), metadata={"episode": meta})

@@ -46,6 +46,7 @@ limit), sim_time_s, physics_steps. The nominal times are the shaped reference's.
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -138,7 +139,7 @@ class PoolSim:
     @property
     def renderer(self):
         if self._renderer is None:
-            self._renderer = self.mj.Renderer(self.model, *self.shape)
+            self._renderer = shared_context_renderer(self.model, *self.shape)
         return self._renderer
 
     def close(self) -> None:
@@ -206,6 +207,65 @@ class PoolSim:
         pos, xmat = self.camera_pose()
         info, factor = self.targets[target], int(self.sim["camera"]["ref_supersample"])
         return camera.project_mask(info.triangles_world, pos, xmat, self.k, self.shape, factor)
+
+
+# One OpenGL context per process and image size, shared by the renderers of every
+# pool a batch compiles (the twin's 36 perturbed pools): on the software rasteriser a
+# fresh context costs about 0.3 s before its first frame (shader set-up), a new
+# MuJoCo render context in a warm one about 0.02 s. The pixels are the same.
+_GL_CONTEXTS: dict[tuple[int, int], Any] = {}
+
+
+def shared_context_renderer(model, height: int, width: int):
+    """A `mujoco.Renderer` of `model` whose OpenGL context is the process's shared one
+    (closing it frees only its MuJoCo render context). mujoco.Renderer has no public
+    way to take a context, so this sets up the same attributes as its __init__
+    (mujoco 4.0); with any other mujoco, or no OpenGL context class, a plain Renderer."""
+    import mujoco
+    from mujoco.rendering.classic import gl_context
+
+    glc = getattr(gl_context, "GLContext", None)
+    if not mujoco.__version__.startswith("4.0.") or not isinstance(glc, type):
+        return mujoco.Renderer(model, height, width)
+    return _shared_renderer_class()(model, height, width, glc)
+
+
+@functools.cache
+def _shared_renderer_class():
+    import mujoco
+
+    class SharedContextRenderer(mujoco.Renderer):
+        def __init__(self, model, height: int, width: int, glc) -> None:
+            self._gl_context = None
+            self._mjr_context = None
+            if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
+                raise ValueError(
+                    f"image {width}x{height} exceeds the model's offscreen framebuffer "
+                    f"({model.vis.global_.offwidth}x{model.vis.global_.offheight})"
+                )
+            self._width, self._height, self._model = width, height, model
+            self._scene = mujoco.MjvScene(model=model, maxgeom=10000)
+            self._scene_option = mujoco.MjvOption()
+            self._rect = mujoco.MjrRect(0, 0, width, height)
+            key = (width, height)
+            if key not in _GL_CONTEXTS:
+                _GL_CONTEXTS[key] = glc(width, height)
+            self._gl_context = _GL_CONTEXTS[key]
+            self._gl_context.make_current()
+            self._mjr_context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._mjr_context)
+            self._mjr_context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+            self._depth_rendering = False
+            self._segmentation_rendering = False
+
+        def close(self) -> None:
+            if self._mjr_context:
+                with self._gl_context.as_current():
+                    self._mjr_context.free()
+            self._mjr_context = None
+            self._gl_context = None  # the shared context stays for the next pool
+
+    return SharedContextRenderer
 
 
 def segmentation_mask(seg: np.ndarray, geom_ids: np.ndarray) -> np.ndarray:

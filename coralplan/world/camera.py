@@ -95,7 +95,25 @@ def project_camera_triangles(
     kk[1, 1] *= f
     kk[:2, 2] = (kk[:2, 2] + 0.5) * f - 0.5  # pixel centres stay at integer coordinates
     big = _fill(triangles_cam, kk, (shape[0] * f, shape[1] * f), dist, r_max)
-    votes = big.reshape(shape[0], f, shape[1], f).sum(axis=(1, 3), dtype=np.uint16)
+    return _majority(big, f)
+
+
+def _majority(big: np.ndarray, f: int) -> np.ndarray:
+    """(H, W) bool: whether at least half of each f x f block of the 0/1 uint8 mask `big`
+    (H*f, W*f) is set. The same as summing each block, in two cheap passes: the f
+    sub-rows add up in uint8 (at most f, and f is far below 256), then the f sub-columns; for f = 4 those are
+    the 4 bytes of one uint32, summed by one multiplication into its top byte (no carry,
+    whatever the byte order, as each sum is at most 16). A block sum over two strided
+    axes costs about 10 times more and is a sixth of an episode's time."""
+    h, w = big.shape[0] // f, big.shape[1] // f
+    rows = big.reshape(h, f, w * f)
+    sub = rows[:, 0].copy()
+    for i in range(1, f):
+        sub += rows[:, i]
+    if f == 4:
+        votes = (sub.view(np.uint32) * np.uint32(0x01010101)) >> np.uint32(24)
+    else:
+        votes = sub.reshape(h, w, f).sum(axis=2, dtype=np.uint16)
     return votes * 2 >= f * f
 
 
@@ -125,8 +143,11 @@ def _fill(cam, k, shape, dist=None, r_max=None) -> np.ndarray:
         # Skip triangles wholly outside the image (most of them at close range).
         lo, hi = tri.min(axis=1), tri.max(axis=1)
         keep = np.all(hi >= 0, axis=1) & np.all(lo < lim, axis=1)
-        for p in tri[keep]:
-            cv2.fillConvexPoly(mask, p, 1, lineType=cv2.LINE_8, shift=_SHIFT)
+        # About a thousand calls a frame: positional arguments and a list of views
+        # halve the Python overhead around each fill.
+        fill, line = cv2.fillConvexPoly, cv2.LINE_8
+        for p in list(tri[keep]):
+            fill(mask, p, 1, line, _SHIFT)
     for t in cam[cross]:
         poly = _clip_near(t)
         if poly is not None:

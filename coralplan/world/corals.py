@@ -490,7 +490,15 @@ class Colony:
         """<asset> children: one mesh and one material per patch, plus a speckle
         texture (corallite-like grain). Names: f"{prefix}_mesh{i}",
         f"{prefix}_mat{i}", f"{prefix}_tex"; with `collision`, also the hull mesh
-        f"{prefix}_hull" that `mjcf_body(..., collide=True)` uses."""
+        f"{prefix}_hull" that `mjcf_body(..., collide=True)` uses. Kept per colony:
+        formatting the vertices is most of a scene build, and the hardware jobs
+        compile one pool per recording."""
+        key = ("assets", prefix, collision)
+        if key not in self._cache:
+            self._cache[key] = self._mjcf_assets(prefix, collision)
+        return self._cache[key]
+
+    def _mjcf_assets(self, prefix: str, collision: bool) -> str:
         lines = [
             f'<texture name="{prefix}_tex" type="2d" builtin="flat" width="64" height="64" '
             f'rgb1="1 1 1" rgb2="1 1 1" mark="random" random="0.35" markrgb="0.62 0.62 0.6"/>'
