@@ -456,10 +456,6 @@ def read_log(folder: str | Path) -> HardwareLog:
 # --- writing (the emulated twin and the tests use it) -------------------------------
 
 
-def _fmt(x: float) -> str:
-    return "" if not np.isfinite(x) else f"{x:.6f}"
-
-
 def write_motive_csv(
     path: Path,
     take: str,
@@ -489,11 +485,14 @@ def write_motive_csv(
         axes += ["X", "Y", "Z", "W", "X", "Y", "Z"]
     lines = [",".join(meta), "", ",".join(types), ",".join(nm), ",".join(ids)]
     lines += [",".join(kinds), ",".join(axes)]
-    for i in range(len(t)):
-        cells = [str(i), f"{t[i]:.6f}"]
-        for body in names:
-            q, p = bodies[body]
-            cells += [_fmt(v) for v in q[i]] + [_fmt(v) for v in p[i]]
+    # Python floats: numpy's per-scalar isfinite and formatting cost 3 s a batch; a
+    # float32 value prints the same once widened, as numpy widens it to format it.
+    columns = [np.concatenate([np.asarray(q, np.float64), np.asarray(p, np.float64)], 1)
+               for q, p in (bodies[body] for body in names)]  # fmt: skip
+    values = np.concatenate(columns, 1).tolist() if columns else [[] for _ in t]
+    for i, (ti, row) in enumerate(zip(np.asarray(t, np.float64).tolist(), values, strict=True)):
+        cells = [str(i), f"{ti:.6f}"]
+        cells += ["" if not math.isfinite(v) else f"{v:.6f}" for v in row]
         lines.append(",".join(cells))
     write_text(path, "\n".join(lines) + "\n")
 
