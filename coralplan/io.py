@@ -10,6 +10,7 @@ gives the same bytes.
 from __future__ import annotations
 
 import contextlib
+import glob
 import json
 import os
 import shutil
@@ -30,27 +31,35 @@ def _partial_prefix(dest: Path) -> str:
 def remove_partials(dest: Path) -> None:
     """Remove what a killed writer of `dest` left (SIGKILL skips the cleanup below), so
     a rerun after a hard kill leaves the same files as an uninterrupted run. Snakemake
-    never runs two jobs writing one output, so no live writer's file is removed.
-    A plain prefix test over one directory scan: a pathlib glob matches every entry
-    with a regular expression, quadratic over a batch filling one folder (2,674
-    images: 6 s)."""
-    prefix = _partial_prefix(dest)
-    with os.scandir(dest.parent) as entries:
-        names = [e.name for e in entries if e.name.startswith(prefix)]
-    for name in names:
-        partial = dest.parent / name
-        if partial.is_dir() and not partial.is_symlink():
-            shutil.rmtree(partial)
-        else:
-            partial.unlink()
+    never runs two jobs writing one output, so no live writer's file is removed."""
+    for partial in dest.parent.glob(glob.escape(_partial_prefix(dest)) + "*"):
+        _remove(partial)
+
+
+def remove_folder_partials(folder: str | os.PathLike) -> None:
+    """Remove what killed writers left anywhere in `folder`, in one directory scan: a
+    batch writing many files there then passes `atomic_path(..., clean=False)`
+    (scanning a folder of 2,674 images once per image costs 2 ms an image)."""
+    for partial in Path(folder).glob(".*.partial-*"):
+        _remove(partial)
+
+
+def _remove(partial: Path) -> None:
+    if partial.is_dir() and not partial.is_symlink():
+        shutil.rmtree(partial)
+    else:
+        partial.unlink()
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | os.PathLike, suffix: str = "") -> Iterator[Path]:
-    """Yield a temporary path next to `path`; rename it onto `path` on success."""
+def atomic_path(path: str | os.PathLike, suffix: str = "", clean: bool = True) -> Iterator[Path]:
+    """Yield a temporary path next to `path`; rename it onto `path` on success.
+    `clean=False` leaves a killed writer's partials of `path` alone, for a batch
+    that ran `remove_folder_partials` on the folder first."""
     dest = Path(path)
     dest.parent.mkdir(parents=True, exist_ok=True)
-    remove_partials(dest)
+    if clean:
+        remove_partials(dest)
     fd, tmp = tempfile.mkstemp(
         prefix=_partial_prefix(dest), suffix=suffix or ".tmp", dir=dest.parent
     )

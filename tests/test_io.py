@@ -5,7 +5,7 @@ import stat
 
 import pytest
 
-from coralplan.io import atomic_dir, atomic_path
+from coralplan.io import atomic_dir, atomic_path, remove_folder_partials
 
 
 def mode(path) -> int:
@@ -65,3 +65,18 @@ def test_a_rerun_removes_what_a_killed_writer_left(tmp_path):
         "images",
         "table.csv",
     ]
+
+
+def test_a_batch_cleans_its_folder_once_then_writes_without_scanning(tmp_path):
+    (tmp_path / ".0001.png.partial-abc.png").write_bytes(b"half")
+    (tmp_path / ".images.partial-xyz").mkdir()
+    (tmp_path / ".snakemake_timestamp").write_text("")
+    (tmp_path / "kept.png").write_bytes(b"done")
+    remove_folder_partials(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".snakemake_timestamp", "kept.png"]
+    # clean=False leaves a partial alone (the batch removed them before it started).
+    (tmp_path / ".0002.png.partial-late.png").write_bytes(b"half")
+    with atomic_path(tmp_path / "0002.png", ".png", clean=False) as tmp:
+        tmp.write_bytes(b"png")
+    assert (tmp_path / "0002.png").read_bytes() == b"png"
+    assert (tmp_path / ".0002.png.partial-late.png").exists()

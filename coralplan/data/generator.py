@@ -57,7 +57,7 @@ import pandas as pd
 from coralplan import vocab
 from coralplan.data import grammar
 from coralplan.data.render import FOVY_DEG, POOL_LAYOUT, Placement, Scene, World
-from coralplan.io import atomic_path
+from coralplan.io import atomic_path, remove_folder_partials
 from coralplan.world import optics
 from coralplan.world.corals import GROWTH_FORMS, POOL_TARGETS, health_rgba
 
@@ -593,14 +593,15 @@ def record_rng(seed: int, rec: dict) -> np.random.Generator:
     return np.random.default_rng([seed, _SOURCE_CODE[rec["source"]], sub, index])
 
 
-def write_png(path: Path, rgb: np.ndarray) -> None:
-    """PNG with fixed parameters, written under a temporary name then renamed."""
+def write_png(path: Path, rgb: np.ndarray, clean: bool = True) -> None:
+    """PNG with fixed parameters, written under a temporary name then renamed
+    (`clean`: as `io.atomic_path`)."""
     ok, buf = cv2.imencode(
         ".png", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_PNG_COMPRESSION, 3]
     )
     if not ok:
         raise OSError(f"could not encode {path}")
-    with atomic_path(path, ".png") as tmp:
+    with atomic_path(path, ".png", clean=clean) as tmp:
         tmp.write_bytes(buf.tobytes())
 
 
@@ -614,6 +615,7 @@ def generate(data_cfg: dict, out_dir: Path, limit: int | None = None) -> pd.Data
     out_dir = Path(out_dir)
     images = out_dir / "images"
     images.mkdir(parents=True, exist_ok=True)
+    remove_folder_partials(images)  # once, not once per image (write_png)
     planned = plan_records(cfg)
     if limit is not None:
         planned = planned[:limit]
@@ -624,7 +626,7 @@ def generate(data_cfg: dict, out_dir: Path, limit: int | None = None) -> pd.Data
         log.info("compiled the scene world in %.2f s", time.perf_counter() - t0)
         for n, rec in enumerate(planned, 1):
             row, img = record_for(rec, record_rng(seed, rec), world)
-            write_png(out_dir / row["image"], img)
+            write_png(out_dir / row["image"], img, clean=False)
             rows.append(row)
             if n % 500 == 0:
                 log.info(

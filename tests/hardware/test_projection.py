@@ -93,3 +93,12 @@ def test_same_reference_mask_as_the_simulator_without_distortion(supersample):
     sims = camera.project_mask(colony.triangles(), cam_pos, xmat, k, (120, 160), supersample)
     assert ours.sum() > 100
     np.testing.assert_array_equal(ours, sims)
+
+
+@pytest.mark.parametrize("f", [2, 3, 4, 5])
+def test_majority_vote_is_the_block_sum(f):
+    rng = np.random.default_rng(f)
+    for p in (0.05, 0.5, 0.95):
+        big = (rng.random((7 * f, 9 * f)) < p).astype(np.uint8)
+        block = big.reshape(7, f, 9, f).sum(axis=(1, 3)) * 2 >= f * f
+        assert np.array_equal(camera._majority(big, f), block)

@@ -145,3 +145,22 @@ def test_planner_loop_parses_plans(sim_setup, tmp_path):
     assert orbit["primitive"] == "orbit" and orbit["executable"] and orbit["accepted"]
     other = plans.set_index("episode_id").loc["T1-clear-ambient-patch"]
     assert pd.isna(other["primitive"]) and not other["executable"]
+
+
+def test_renderers_sharing_one_context_give_a_fresh_renderers_frames(sim_setup):
+    import mujoco
+
+    from coralplan.sim.episode import shared_context_renderer
+
+    cfg, _, rows = sim_setup
+    row = rows.iloc[0].to_dict()
+    frames = []
+    for make in (mujoco.Renderer, shared_context_renderer, shared_context_renderer):
+        pool = PoolSim(cfg["sim"])
+        pool._renderer = make(pool.model, *pool.shape)
+        try:
+            frames.append((initial_frame(pool, row), pool.observed_mask(row["target"])))
+        finally:
+            pool.close()  # a shared context outlives the pool's renderer
+    for rgb, mask in frames[1:]:
+        assert np.array_equal(rgb, frames[0][0]) and np.array_equal(mask, frames[0][1])
