@@ -194,11 +194,15 @@ class PoolSim:
 
     def observed_mask(self, target: str) -> np.ndarray:
         r = self.renderer
+        geom_ids = self.targets[target].geom_ids
+        if hasattr(r, "instance_mask"):  # the same mask without the (H, W, 2) id image
+            r.update_scene(self.data, camera=self.cam_id)
+            return r.instance_mask(geom_ids)
         r.enable_segmentation_rendering()
         r.update_scene(self.data, camera=self.cam_id)
         seg = r.render()
         r.disable_segmentation_rendering()
-        return segmentation_mask(seg, self.targets[target].geom_ids)
+        return segmentation_mask(seg, geom_ids)
 
     def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array(self.data.cam_xpos[self.cam_id]), np.array(self.data.cam_xmat[self.cam_id])
@@ -257,6 +261,33 @@ def _shared_renderer_class():
             self._mjr_context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
             self._depth_rendering = False
             self._segmentation_rendering = False
+
+        def instance_mask(self, geom_ids: np.ndarray) -> np.ndarray:
+            """`segmentation_mask(render() in segmentation mode, geom_ids)` of the scene
+            last updated, through a per-segment lookup table instead of the (H, W, 2)
+            object id/type image and `np.isin` (a third of an observed mask's cost).
+            The render, the colour decoding and the vertical flip are render()'s."""
+            flags = self._scene.flags.copy()
+            try:
+                self._scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+                self._scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+                self._gl_context.make_current()
+                rgb = np.empty((self._height, self._width, 3), dtype=np.uint8)
+                mujoco.mjr_render(self._rect, self._scene, self._mjr_context)
+                mujoco.mjr_readPixels(rgb, None, self._rect, self._mjr_context)
+            finally:
+                np.copyto(self._scene.flags, flags)
+            rgb = rgb.astype(np.uint32)
+            segid = rgb[:, :, 0] + rgb[:, :, 1] * (2**8) + rgb[:, :, 2] * (2**16)
+            # Segment id + 1 -> whether that segment is one of the target's geoms
+            # (0, the background, and segments of no visible geom: false).
+            visible = [g for g in self._scene.geoms[: self._scene.ngeom] if g.segid != -1]
+            geom = int(mujoco.mjtObj.mjOBJ_GEOM)
+            table = np.zeros(self._scene.ngeom + 1, bool)
+            table[np.array([g.segid + 1 for g in visible], np.int32)] = np.array(
+                [g.objtype == geom and g.objid in geom_ids for g in visible], bool
+            )
+            return np.ascontiguousarray(np.flipud(table[segid]))
 
         def close(self) -> None:
             if self._mjr_context:

@@ -164,3 +164,28 @@ def test_renderers_sharing_one_context_give_a_fresh_renderers_frames(sim_setup):
             pool.close()  # a shared context outlives the pool's renderer
     for rgb, mask in frames[1:]:
         assert np.array_equal(rgb, frames[0][0]) and np.array_equal(mask, frames[0][1])
+
+
+def test_instance_mask_is_the_segmentation_renders_mask(sim_setup):
+    from coralplan.sim.episode import segmentation_mask
+
+    cfg, _, rows = sim_setup
+    pool = PoolSim(cfg["sim"])
+    try:
+        r = pool.renderer
+        assert hasattr(r, "instance_mask")
+        seen = 0
+        for _, row in rows.head(6).iterrows():
+            initial_frame(pool, row.to_dict())
+            for target, info in pool.targets.items():  # the episode's target and the others
+                r.enable_segmentation_rendering()
+                r.update_scene(pool.data, camera=pool.cam_id)
+                seg = r.render()
+                r.disable_segmentation_rendering()
+                fast = pool.observed_mask(target)
+                assert fast.dtype == bool and fast.flags.c_contiguous
+                assert np.array_equal(fast, segmentation_mask(seg, info.geom_ids))
+                seen += int(fast.sum())
+        assert seen > 0
+    finally:
+        pool.close()
