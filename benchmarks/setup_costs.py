@@ -6,6 +6,9 @@ file, each beside the way it was done before (prints figures; not a test).
 - reference-mask majority vote (`world.camera._majority`, every logged frame of
   every episode and merge) against the block sum over two strided axes it replaced,
   on a real supersampled mask; checks both give the same mask;
+- the observed mask (every logged frame): the segmentation render's (H, W, 2) id
+  image and `np.isin` against a lookup table per segment
+  (`SharedContextRenderer.instance_mask`); checks both give the same mask;
 - one pool and its first rendered frame per recording (the hardware twin compiles
   a perturbed pool per pair): a new `mujoco.Renderer` (its own OpenGL context)
   against `sim.episode.shared_context_renderer` (one context per process), and
@@ -73,6 +76,31 @@ def majority(sim: dict, frames: int) -> None:
     old, new = per_call(block_sum, frames), per_call(lambda: camera._majority(big, f), frames)
     print(f"majority vote {w * f}x{h * f} -> {w}x{h}: block sum {old * 1e3:.2f} ms, "
           f"two passes {new * 1e3:.2f} ms per frame (same mask)")  # fmt: skip
+
+
+def observed(sim: dict, frames: int) -> None:
+    from coralplan.sim.episode import PoolSim, segmentation_mask
+
+    pool = PoolSim(sim)
+    try:
+        target = next(iter(pool.targets))
+        pool.reset(target, pool.start_camera(target, 1))
+        r, ids = pool.renderer, pool.targets[target].geom_ids
+
+        def id_image():
+            r.enable_segmentation_rendering()
+            r.update_scene(pool.data, camera=pool.cam_id)
+            seg = r.render()
+            r.disable_segmentation_rendering()
+            return segmentation_mask(seg, ids)
+
+        assert np.array_equal(id_image(), pool.observed_mask(target)), "the masks differ"
+        old = per_call(id_image, frames)
+        new = per_call(lambda: pool.observed_mask(target), frames)
+    finally:
+        pool.close()
+    print(f"observed mask: id image + np.isin {old * 1e3:.2f} ms, segment lookup table "
+          f"{new * 1e3:.2f} ms per frame (same mask)")  # fmt: skip
 
 
 def pools(sim: dict, n: int) -> None:
@@ -163,6 +191,7 @@ def main() -> None:
     pin_threads(1)
     sim = load_config(*args.configfile)["sim"]
     majority(sim, args.frames)
+    observed(sim, args.frames)
     pools(sim, args.pools)
     partials(args.files)
     motive_csv()
