@@ -46,6 +46,7 @@ limit), sim_time_s, physics_steps. The nominal times are the shaped reference's.
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -138,7 +139,7 @@ class PoolSim:
     @property
     def renderer(self):
         if self._renderer is None:
-            self._renderer = self.mj.Renderer(self.model, *self.shape)
+            self._renderer = shared_context_renderer(self.model, *self.shape)
         return self._renderer
 
     def close(self) -> None:
@@ -193,11 +194,15 @@ class PoolSim:
 
     def observed_mask(self, target: str) -> np.ndarray:
         r = self.renderer
+        geom_ids = self.targets[target].geom_ids
+        if hasattr(r, "instance_mask"):  # the same mask without the (H, W, 2) id image
+            r.update_scene(self.data, camera=self.cam_id)
+            return r.instance_mask(geom_ids)
         r.enable_segmentation_rendering()
         r.update_scene(self.data, camera=self.cam_id)
         seg = r.render()
         r.disable_segmentation_rendering()
-        return segmentation_mask(seg, self.targets[target].geom_ids)
+        return segmentation_mask(seg, geom_ids)
 
     def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array(self.data.cam_xpos[self.cam_id]), np.array(self.data.cam_xmat[self.cam_id])
@@ -206,6 +211,92 @@ class PoolSim:
         pos, xmat = self.camera_pose()
         info, factor = self.targets[target], int(self.sim["camera"]["ref_supersample"])
         return camera.project_mask(info.triangles_world, pos, xmat, self.k, self.shape, factor)
+
+
+# One OpenGL context per process and image size, shared by the renderers of every
+# pool a batch compiles (the twin's 36 perturbed pools): on the software rasteriser a
+# fresh context costs about 0.3 s before its first frame (shader set-up), a new
+# MuJoCo render context in a warm one about 0.02 s. The pixels are the same.
+_GL_CONTEXTS: dict[tuple[int, int], Any] = {}
+
+
+def shared_context_renderer(model, height: int, width: int):
+    """A `mujoco.Renderer` of `model` whose OpenGL context is the process's shared one
+    (closing it frees only its MuJoCo render context). mujoco.Renderer has no public
+    way to take a context, so this sets up the same attributes as its __init__
+    (mujoco 4.0); with any other mujoco, or no OpenGL context class, a plain Renderer."""
+    import mujoco
+    from mujoco.rendering.classic import gl_context
+
+    glc = getattr(gl_context, "GLContext", None)
+    if not mujoco.__version__.startswith("4.0.") or not isinstance(glc, type):
+        return mujoco.Renderer(model, height, width)
+    return _shared_renderer_class()(model, height, width, glc)
+
+
+@functools.cache
+def _shared_renderer_class():
+    import mujoco
+
+    class SharedContextRenderer(mujoco.Renderer):
+        def __init__(self, model, height: int, width: int, glc) -> None:
+            self._gl_context = None
+            self._mjr_context = None
+            if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
+                raise ValueError(
+                    f"image {width}x{height} exceeds the model's offscreen framebuffer "
+                    f"({model.vis.global_.offwidth}x{model.vis.global_.offheight})"
+                )
+            self._width, self._height, self._model = width, height, model
+            self._scene = mujoco.MjvScene(model=model, maxgeom=10000)
+            self._scene_option = mujoco.MjvOption()
+            self._rect = mujoco.MjrRect(0, 0, width, height)
+            key = (width, height)
+            if key not in _GL_CONTEXTS:
+                _GL_CONTEXTS[key] = glc(width, height)
+            self._gl_context = _GL_CONTEXTS[key]
+            self._gl_context.make_current()
+            self._mjr_context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._mjr_context)
+            self._mjr_context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+            self._depth_rendering = False
+            self._segmentation_rendering = False
+
+        def instance_mask(self, geom_ids: np.ndarray) -> np.ndarray:
+            """`segmentation_mask(render() in segmentation mode, geom_ids)` of the scene
+            last updated, through a per-segment lookup table instead of the (H, W, 2)
+            object id/type image and `np.isin` (a third of an observed mask's cost).
+            The render, the colour decoding and the vertical flip are render()'s."""
+            flags = self._scene.flags.copy()
+            try:
+                self._scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+                self._scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+                self._gl_context.make_current()
+                rgb = np.empty((self._height, self._width, 3), dtype=np.uint8)
+                mujoco.mjr_render(self._rect, self._scene, self._mjr_context)
+                mujoco.mjr_readPixels(rgb, None, self._rect, self._mjr_context)
+            finally:
+                np.copyto(self._scene.flags, flags)
+            rgb = rgb.astype(np.uint32)
+            segid = rgb[:, :, 0] + rgb[:, :, 1] * (2**8) + rgb[:, :, 2] * (2**16)
+            # Segment id + 1 -> whether that segment is one of the target's geoms
+            # (0, the background, and segments of no visible geom: false).
+            visible = [g for g in self._scene.geoms[: self._scene.ngeom] if g.segid != -1]
+            geom = int(mujoco.mjtObj.mjOBJ_GEOM)
+            table = np.zeros(self._scene.ngeom + 1, bool)
+            table[np.array([g.segid + 1 for g in visible], np.int32)] = np.array(
+                [g.objtype == geom and g.objid in geom_ids for g in visible], bool
+            )
+            return np.ascontiguousarray(np.flipud(table[segid]))
+
+        def close(self) -> None:
+            if self._mjr_context:
+                with self._gl_context.as_current():
+                    self._mjr_context.free()
+            self._mjr_context = None
+            self._gl_context = None  # the shared context stays for the next pool
+
+    return SharedContextRenderer
 
 
 def segmentation_mask(seg: np.ndarray, geom_ids: np.ndarray) -> np.ndarray:
