@@ -95,7 +95,7 @@ def main() -> None:
     pin_threads(threads)
     from coralplan.planner import model as M
     from coralplan.planner.api import load_planner
-    from coralplan.planner.data import read_split, training_records
+    from coralplan.planner.data import read_split, shuffled_images, training_records
     from coralplan.planner.predict import run_planner
     from coralplan.planner.train import train_adapter
     from tests.planner.fixtures import make_splits
@@ -152,13 +152,21 @@ def main() -> None:
             compute=cfg["compute"],
         )
         test = read_split(root / "splits/test.parquet").head(args.records)
+        loaded: dict = {}
         t0 = time.perf_counter()
-        run_planner(planner, test, root, use_image=True)
+        run_planner(planner, test, root, use_image=True, loaded=loaded)
         infer_rate = len(test) / (time.perf_counter() - t0)
         print(
             f"inference: {len(test)} records = {infer_rate:.1f} records/s "
             f"(batch {cfg['inference']['batch_size']}, constrained={cfg['constrained']})"
         )
+        # A prediction job shows the same split images again (shuffles, probes): those
+        # passes read no image and run no vision tower (VisionCache, run_planner's `loaded`).
+        t0 = time.perf_counter()
+        run_planner(planner, shuffled_images(test, 0), root, use_image=True, loaded=loaded)
+        repeat_rate = len(test) / (time.perf_counter() - t0)
+        print(f"inference, a shuffle of the same images: {repeat_rate:.1f} records/s")
+        step_overheads(planner, root / "base", records, root)
 
     n_seeds, n_set = len(cfg["seeds"]), len(cfg["settings"])
     epochs_samples = len(records) * cfg["train"]["epochs"]
@@ -187,6 +195,60 @@ def main() -> None:
     if args.pretrain_fraction > 0:
         pretrain_benchmark(config, args.pretrain_fraction)
     del torch
+
+
+def step_overheads(planner, base_dir: Path, records, data_root: Path) -> None:
+    """Per-step costs the code avoids: the forward's M-RoPE loop (get_rope_index) on one
+    training batch, which training replaces by positions computed once per example, and
+    the constrained-decoding mask of one decoding step of a batch of 32."""
+    import torch
+
+    from coralplan.planner import model as M
+    from coralplan.planner.data import load_images
+    from coralplan.planner.train import collate_examples, encode_examples
+
+    base, proc = M.load_base(base_dir)
+    few = records.head(8)
+    prompts = [proc.prompt("full", r.instruction, True) for r in few.itertuples()]
+    examples = encode_examples(base, proc, load_images(few, data_root), prompts, ["{}"] * 8)
+    inputs = collate_examples(proc, examples, base)
+    n = 50
+    t0 = time.perf_counter()
+    for _ in range(n):
+        base.model.get_rope_index(
+            inputs["input_ids"],
+            mm_token_type_ids=inputs["mm_token_type_ids"],
+            image_grid_thw=inputs["image_grid_thw"],
+            attention_mask=inputs["attention_mask"],
+        )
+    rope_ms = (time.perf_counter() - t0) / n * 1e3
+    t0 = time.perf_counter()
+    for _ in range(n):
+        collate_examples(proc, examples, base)
+    collate_ms = (time.perf_counter() - t0) / n * 1e3
+    print(
+        f"training step: get_rope_index {rope_ms:.2f} ms per batch of 8 (not run: positions "
+        f"are computed once per example); collate with them {collate_ms:.2f} ms"
+    )
+    trie = planner.trie
+    answer = proc.tokenizer(M.all_plan_answers()[0], add_special_tokens=False)["input_ids"]
+    ids = torch.tensor([answer] * 32)
+    vocab = len(proc.tokenizer)
+    t0 = time.perf_counter()
+    logits = M.ConstrainedPlanLogits(trie, prompt_len=0)
+    for k in range(len(answer)):
+        logits(ids[:, :k], torch.zeros(32, vocab))
+    mask_ms = (time.perf_counter() - t0) / len(answer) * 1e3
+    t0 = time.perf_counter()
+    for k in range(len(answer)):  # what each step did before: walk every row from the root
+        mask = torch.full((32, vocab), float("-inf"))
+        for row in range(32):
+            mask[row, trie.allowed(ids[row, :k].tolist())] = 0.0
+    walk_ms = (time.perf_counter() - t0) / len(answer) * 1e3
+    print(
+        f"constrained decoding mask: {mask_ms:.2f} ms per step of a batch of 32 "
+        f"(walking each row from the root: {walk_ms:.2f} ms)"
+    )
 
 
 def pretrain_benchmark(config: dict, fraction: float) -> None:

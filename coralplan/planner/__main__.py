@@ -112,16 +112,17 @@ def cmd_predict(args) -> None:
     )
     use_image = setting_uses_image(args.setting)
     meta = {"planner": {"setting": args.setting, "seed": args.seed, **infer}}
+    loaded: dict = {}  # image path -> array, for every run_planner call of this job
     for split in args.splits:
         frame = scorable(read_split(layout.split_file(split, args.splits_dir)))
-        texts = run_planner(planner, frame, args.data_root, use_image)
+        texts = run_planner(planner, frame, args.data_root, use_image, loaded)
         out = layout.prediction_file(spec["name"], split, args.out_root)
         write_parquet(out, parsed_table(frame["record_id"], texts), metadata=meta)
         if args.setting == "full":
             for s in args.shuffle_seeds:
                 # The split's name salts the draw so test and wild get unrelated shuffles.
                 shuffled = shuffled_images(frame, s, salt=_salt(split))
-                texts = run_planner(planner, shuffled, args.data_root, True)
+                texts = run_planner(planner, shuffled, args.data_root, True, loaded)
                 table = parsed_table(shuffled["record_id"], texts)
                 table.insert(1, "image_record", shuffled["image_record"].to_numpy())
                 name = shuffle_name(args.seed, s)
@@ -129,7 +130,7 @@ def cmd_predict(args) -> None:
     if args.counterfactual_split:
         frame = scorable(read_split(layout.split_file(args.counterfactual_split, args.splits_dir)))
         pairs = counterfactual_pairs(frame, args.counterfactual_seed)
-        texts = run_planner(planner, pairs, args.data_root, use_image)
+        texts = run_planner(planner, pairs, args.data_root, use_image, loaded)
         table = parsed_table(pairs["record_id"], texts)
         for col in ("probe", "image_record", "instruction_record"):
             table[col] = pairs[col].to_numpy()

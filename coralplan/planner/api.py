@@ -92,6 +92,8 @@ class AdapterPlanner(Planner):
         self.batch_size = batch_size
         self.max_new_tokens = max_new_tokens
         self.trie = model.PlanTrie(self.processor.tokenizer, self.processor.eos_id)
+        self.vision = model.VisionCache()
+        self.prompts: dict[str | None, str] = {}  # instruction -> chat prompt
 
     def predict(self, images, texts):
         use_image = model.setting_uses_image(self.setting)
@@ -101,7 +103,7 @@ class AdapterPlanner(Planner):
             ims = images[start : start + self.batch_size] if use_image else None
             txt = texts[start : start + self.batch_size]
             batch_images = [_as_rgb(im) for im in ims] if use_image else [None] * len(txt)
-            prompts = [self.processor.prompt(self.setting, t, use_image) for t in txt]
+            prompts = [self._prompt(t, use_image) for t in txt]
             out.extend(
                 model.generate(
                     self.model,
@@ -111,9 +113,15 @@ class AdapterPlanner(Planner):
                     constrained=self.constrained,
                     max_new_tokens=self.max_new_tokens,
                     trie=self.trie,
+                    vision=self.vision,
                 )
             )
         return out
+
+    def _prompt(self, text: str | None, use_image: bool) -> str:
+        if text not in self.prompts:
+            self.prompts[text] = self.processor.prompt(self.setting, text, use_image)
+        return self.prompts[text]
 
 
 def _as_rgb(image: Any) -> np.ndarray:

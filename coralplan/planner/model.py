@@ -421,6 +421,8 @@ class PlanProcessor:
 class PlanTrie:
     """Token-level prefix tree of every canonical plan answer followed by <|im_end|>."""
 
+    OFF = -1  # the state of a sequence that left the tree: only <|im_end|> is allowed
+
     def __init__(self, tokenizer, eos_id: int):
         self.root: dict[int, dict] = {}
         for answer in all_plan_answers():
@@ -428,6 +430,19 @@ class PlanTrie:
             for tok in tokenizer(answer, add_special_tokens=False)["input_ids"] + [eos_id]:
                 node = node.setdefault(tok, {})
         self.eos_id = eos_id
+        # The same tree as numbered states (0 is the root), stepped one token at a time by
+        # the logits processor instead of walked from the root at every step.
+        self.children: list[dict[int, int]] = []
+        stack = [(self.root, self._new_state())]
+        while stack:
+            node, state = stack.pop()
+            for tok, child in node.items():
+                self.children[state][tok] = self._new_state()
+                stack.append((child, self.children[state][tok]))
+
+    def _new_state(self) -> int:
+        self.children.append({})
+        return len(self.children) - 1
 
     def allowed(self, generated: list[int]) -> list[int]:
         node = self.root
@@ -437,22 +452,97 @@ class PlanTrie:
             node = node[tok]
         return list(node) or [self.eos_id]
 
+    def step(self, state: int, tok: int) -> int:
+        return self.OFF if state == self.OFF else self.children[state].get(tok, self.OFF)
+
+    def allowed_in(self, state: int) -> list[int]:
+        """`allowed` of the sequence that led to `state` (the same list, in the same order)."""
+        return [self.eos_id] if state == self.OFF else list(self.children[state]) or [self.eos_id]
+
 
 class ConstrainedPlanLogits:
-    """LogitsProcessor: only tokens that continue some well-formed plan are allowed."""
+    """LogitsProcessor: only tokens that continue some well-formed plan are allowed.
+
+    Each row's place in the trie is kept between steps and advanced by its last token;
+    each state's mask row (0 on its allowed tokens, -inf elsewhere) is built once."""
 
     def __init__(self, trie: PlanTrie, prompt_len: int):
         self.trie = trie
         self.prompt_len = prompt_len
+        self._states: list[int] = []
+        self._seen = -1  # generated tokens the states account for
+        self._rows: dict[int, torch.Tensor] = {}
+
+    def _walk(self, generated: list[int]) -> int:
+        state = 0
+        for tok in generated:
+            state = self.trie.step(state, tok)
+        return state
 
     def __call__(self, input_ids: torch.LongTensor, scores: torch.FloatTensor) -> torch.FloatTensor:
         import torch
 
-        mask = torch.full_like(scores, float("-inf"))
-        for row in range(input_ids.shape[0]):
-            allowed = self.trie.allowed(input_ids[row, self.prompt_len :].tolist())
-            mask[row, allowed] = 0.0
-        return scores + mask
+        n = input_ids.shape[1] - self.prompt_len
+        if n > 0 and len(self._states) == input_ids.shape[0] and self._seen == n - 1:
+            last = input_ids[:, -1].tolist()
+            self._states = [self.trie.step(s, t) for s, t in zip(self._states, last, strict=True)]
+        else:  # first step, or a call out of sequence: from the root
+            self._states = [self._walk(g) for g in input_ids[:, self.prompt_len :].tolist()]
+        self._seen = n
+        rows = []
+        for state in self._states:
+            row = self._rows.get(state)
+            if row is None:
+                row = torch.full_like(scores[0], float("-inf"))
+                row[self.trie.allowed_in(state)] = 0.0
+                self._rows[state] = row
+            rows.append(row)
+        return scores + torch.stack(rows)
+
+
+class VisionCache:
+    """The frozen vision tower's output per image, by content: the offline predictions of
+    one adapter show the same split images several times (the split, its shuffles, the
+    probes). The tower encodes each image on its own (its attention never crosses images),
+    so an image's features do not depend on the batch it came in (tested); the cache only
+    skips repeated work. Bounded: it is emptied before a batch would take it past
+    `max_items` (8 KB each for the tiny base)."""
+
+    def __init__(self, max_items: int = 4096):
+        self.max_items = max_items
+        self.items: dict[bytes, tuple[torch.Tensor, torch.Tensor]] = {}
+
+    @staticmethod
+    def key(image: np.ndarray) -> bytes:
+        import hashlib
+
+        arr = np.ascontiguousarray(image)
+        h = hashlib.blake2b(str((arr.shape, arr.dtype.str)).encode(), digest_size=16)
+        h.update(arr.tobytes())
+        return h.digest()
+
+    def encode(self, model, processor: PlanProcessor, images: list[np.ndarray]):
+        """(image_grid_thw, per-image features) of `images`, encoding only unseen ones."""
+        import torch
+
+        keys = [self.key(im) for im in images]
+        missing = list(dict.fromkeys(k for k in keys if k not in self.items))
+        if len(self.items) + len(missing) > self.max_items:
+            self.items.clear()
+            missing = list(dict.fromkeys(keys))
+        if missing:
+            first = {k: im for k, im in zip(keys, images, strict=True)}
+            vis = processor.pixels([first[k] for k in missing])
+            with torch.no_grad():
+                feats = model.get_image_features(
+                    vis["pixel_values"].to(model.device, model.dtype),
+                    vis["image_grid_thw"].to(model.device),
+                    return_dict=True,
+                ).pooler_output
+            for k, g, f in zip(missing, vis["image_grid_thw"], feats, strict=True):
+                self.items[k] = (g, f)
+        grids = torch.stack([self.items[k][0] for k in keys])
+        return grids, tuple(self.items[k][1] for k in keys)
 
 
 def generate(
@@ -464,12 +554,29 @@ def generate(
     constrained: bool,
     max_new_tokens: int,
     trie: PlanTrie | None = None,
+    vision: VisionCache | None = None,
 ) -> list[str]:
-    """Greedy batched generation; returns the raw decoded answers."""
+    """Greedy batched generation; returns the raw decoded answers. With `vision`, image
+    features come from (and go to) that cache instead of the pixels of this batch."""
     import torch
     from transformers import LogitsProcessorList
 
-    inputs = to_device(processor(images, prompts), model)
+    present = [im for im in images if im is not None]
+    if vision is not None and present:
+        from transformers.modeling_outputs import BaseModelOutputWithPooling
+
+        grids, feats = vision.encode(model, processor, present)
+        grid_iter = iter(grids)
+        encoded = [
+            processor.tokenize(p, next(grid_iter) if im is not None else None, index=i)
+            for i, (im, p) in enumerate(zip(images, prompts, strict=True))
+        ]
+        inputs = to_device(processor.collate(encoded, with_labels=False), model)
+        inputs["image_grid_thw"] = grids.to(model.device)
+        pooled = BaseModelOutputWithPooling(pooler_output=feats)
+        inputs["mm_encoder_outputs"] = {"image": pooled}
+    else:
+        inputs = to_device(processor(images, prompts), model)
     prompt_len = inputs["input_ids"].shape[1]
     procs = LogitsProcessorList()
     if constrained:

@@ -6,6 +6,7 @@ import logging
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from coralplan import vocab
@@ -49,8 +50,23 @@ def parsed_table(record_ids, raw_texts) -> pd.DataFrame:
     return frame
 
 
-def run_planner(planner, frame: pd.DataFrame, data_root: str | Path, use_image: bool) -> list[str]:
-    images = load_images(frame, data_root) if use_image else [None] * len(frame)
+def run_planner(
+    planner,
+    frame: pd.DataFrame,
+    data_root: str | Path,
+    use_image: bool,
+    loaded: dict[str, np.ndarray] | None = None,
+) -> list[str]:
+    """The planner's raw texts of `frame`; `loaded` (image path -> array) keeps the images
+    read by earlier calls of one job, which shows the same split images several times."""
+    if not use_image:
+        images = [None] * len(frame)
+    elif loaded is None:
+        images = load_images(frame, data_root)
+    else:
+        new = frame[~frame["image"].isin(loaded)].drop_duplicates("image")
+        loaded.update(zip(new["image"], load_images(new, data_root), strict=True))
+        images = [loaded[path] for path in frame["image"]]
     start = time.perf_counter()
     texts = planner.predict(images, list(frame["instruction"]))
     rate = len(frame) / max(time.perf_counter() - start, 1e-9)

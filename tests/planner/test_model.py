@@ -217,3 +217,69 @@ def test_constrained_trie_covers_every_plan(world):
     for k in range(len(ids)):
         assert ids[k] in trie.allowed(ids[:k])
     assert trie.allowed(ids) == [proc.eos_id]
+
+
+def test_precomputed_rope_positions_are_the_models_own(world):
+    # Training passes each example's M-RoPE positions, computed once; they must be the
+    # tensor the forward computes from the padded batch (get_rope_index).
+    from coralplan.planner.train import collate_examples, encode_examples, lora_model
+
+    root, _ = world
+    base, proc = M.load_base(root / "base")
+    model = lora_model(base, LORA, seed=3)
+    rng = np.random.default_rng(6)
+    images = [rng.integers(0, 255, (56, 56, 3), dtype=np.uint8) for _ in range(3)]
+    prompts = [proc.prompt("full", "look " * (2 * i + 1), True) for i in range(3)]
+    examples = encode_examples(base, proc, images, prompts, ["{}", '{"view": "top"}', "{}"])
+    inputs = collate_examples(proc, examples, model)
+    want, _ = base.model.get_rope_index(
+        inputs["input_ids"],
+        mm_token_type_ids=inputs["mm_token_type_ids"],
+        image_grid_thw=inputs["image_grid_thw"],
+        attention_mask=inputs["attention_mask"],
+    )
+    assert torch.equal(inputs["position_ids"], want)
+    # Without an image there are no 3D positions to pass: the model numbers them itself.
+    text_only = encode_examples(
+        base, proc, [None], [proc.prompt("instruction_only", "x", False)], ["{}"]
+    )
+    assert "position_ids" not in collate_examples(proc, text_only, model)
+
+
+def test_constrained_logits_step_the_trie_as_walking_it_does(world):
+    root, _ = world
+    _, proc = M.load_base(root / "base")
+    trie = M.PlanTrie(proc.tokenizer, proc.eos_id)
+    answers = M.all_plan_answers()
+    seqs = [proc.tokenizer(a, add_special_tokens=False)["input_ids"] for a in answers[:3]]
+    seqs[2] = seqs[2][:4] + [proc.pad_id] * 40  # leaves the tree: only <|im_end|> after
+    width = max(map(len, seqs)) + 1
+    ids = torch.tensor([(s + [proc.eos_id] * width)[:width] for s in seqs])
+    prompt = torch.zeros((3, 5), dtype=torch.long)
+    vocab = len(proc.tokenizer)
+    for calls in (range(width), [0, 3, 4, 9]):  # in sequence, and out of sequence
+        proc_ = M.ConstrainedPlanLogits(trie, prompt_len=5)
+        for n in calls:
+            scores = torch.randn(3, vocab)
+            got = proc_(torch.cat([prompt, ids[:, :n]], dim=1), scores)
+            for row in range(3):
+                mask = torch.full((vocab,), float("-inf"))
+                mask[trie.allowed(ids[row, :n].tolist())] = 0.0
+                assert torch.equal(got[row], scores[row] + mask)
+
+
+def test_vision_cache_gives_the_pixel_paths_answers(world, tmp_path):
+    root, _ = world
+    base, proc = M.load_base(root / "base")
+    rng = np.random.default_rng(8)
+    images = [rng.integers(0, 255, (56, 56, 3), dtype=np.uint8) for _ in range(4)]
+    prompts = [proc.prompt("full", f"inspect colony {i}", True) for i in range(4)]
+    cache = M.VisionCache(max_items=3)
+    kw = dict(constrained=True, max_new_tokens=40)
+    plain = M.generate(base, proc, images, prompts, **kw)
+    assert M.generate(base, proc, images, prompts, vision=cache, **kw) == plain
+    # Seen images in another order and batch; the bound empties the cache and re-encodes.
+    order = [3, 1, 0, 2]
+    again = M.generate(base, proc, [images[i] for i in order], prompts, vision=cache, **kw)
+    assert again == M.generate(base, proc, [images[i] for i in order], prompts, **kw)
+    assert len(cache.items) <= 4
