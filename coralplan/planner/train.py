@@ -18,6 +18,7 @@ halfway leaves nothing that looks finished.
 
 from __future__ import annotations
 
+import itertools
 import json
 import logging
 import math
@@ -50,12 +51,14 @@ VISION_CHUNK = 64  # images per frozen-encoder call when caching features
 
 
 class Example(NamedTuple):
-    """One tokenised training record; `features` are the frozen vision tower's output."""
+    """One tokenised training record; `features` are the frozen vision tower's output and
+    `positions` its (3, len) M-RoPE position ids (None without an image)."""
 
     ids: list[int]
     labels: list[int]
     grid_thw: torch.Tensor | None
     features: torch.Tensor | None
+    positions: torch.Tensor | None = None
 
 
 def apply_gradients(optim, sched, loss) -> float:
@@ -88,12 +91,37 @@ def encode_examples(base, processor, images, prompts, answers) -> list[Example]:
             out = base.get_image_features(pixels, grid, return_dict=True).pooler_output
             for i, g, f in zip(idx, vis["image_grid_thw"], out, strict=True):
                 grids[i], features[i] = g, f.to("cpu")
-    return [
-        Example(
-            *processor.tokenize(prompts[i], grids[i], answers[i], index=i), grids[i], features[i]
+    examples, positions = [], {}
+    for i in range(len(prompts)):
+        ids, labels = processor.tokenize(prompts[i], grids[i], answers[i], index=i)
+        pos = (
+            None if grids[i] is None else rope_positions(base, processor, ids, grids[i], positions)
         )
-        for i in range(len(prompts))
-    ]
+        examples.append(Example(ids, labels, grids[i], features[i], pos))
+    return examples
+
+
+def rope_positions(base, processor, ids: list[int], grid_thw, memo: dict) -> torch.Tensor:
+    """The (3, len) M-RoPE position ids of one unpadded sequence, by the model's own
+    `get_rope_index`. It numbers each row's unmasked tokens on their own (padding gets 0),
+    so a batch's positions are these, left-padded with zeros: the tensor the forward
+    would compute, without its per-sample Python loop at every step of every epoch. They
+    depend only on where the image tokens are and on the grid (`memo` keys)."""
+    import torch
+
+    types = [int(t == processor.image_token_id) for t in ids]
+    runs = tuple((k, len(list(g))) for k, g in itertools.groupby(types))
+    key = (runs, tuple(int(x) for x in grid_thw))
+    if key not in memo:
+        input_ids = torch.tensor([ids], dtype=torch.long)
+        pos, _ = base.model.get_rope_index(
+            input_ids,
+            mm_token_type_ids=torch.tensor([types], dtype=torch.int32),
+            image_grid_thw=grid_thw[None],
+            attention_mask=torch.ones_like(input_ids),
+        )
+        memo[key] = pos[:, 0]
+    return memo[key]
 
 
 def collate_examples(processor, examples: list[Example], model) -> dict[str, Any]:
@@ -113,6 +141,12 @@ def collate_examples(processor, examples: list[Example], model) -> dict[str, Any
         inputs["image_grid_thw"] = torch.stack([e.grid_thw for e in with_image]).to(model.device)
         feats = tuple(e.features.to(model.device) for e in with_image)
         inputs["mm_encoder_outputs"] = {"image": BaseModelOutputWithPooling(pooler_output=feats)}
+    if examples and all(e.positions is not None for e in examples):
+        width = inputs["input_ids"].shape[1]
+        pos = torch.zeros((3, len(examples), width), dtype=torch.long)
+        for i, e in enumerate(examples):
+            pos[:, i, width - e.positions.shape[1] :] = e.positions
+        inputs["position_ids"] = pos.to(model.device)
     return inputs
 
 
@@ -173,7 +207,9 @@ def train_adapter(
     if train_cfg.get("max_steps"):
         total = min(total, int(train_cfg["max_steps"]))
     params = [p for p in model.parameters() if p.requires_grad]
-    optim = torch.optim.AdamW(params, lr=float(train_cfg["lr"]), weight_decay=0.0)
+    # foreach: one kernel per update op for all LoRA tensors (the same bytes as the
+    # per-tensor loop, fewer calls)
+    optim = torch.optim.AdamW(params, lr=float(train_cfg["lr"]), weight_decay=0.0, foreach=True)
     sched = torch.optim.lr_scheduler.LambdaLR(optim, lambda step: 1.0 - step / max(total, 1))
     rng = np.random.default_rng(seed)
     model.train()
