@@ -22,7 +22,6 @@ from coralplan.planner.data import (
 from coralplan.planner.diagnostics import write_diagnostics
 from coralplan.planner.model import build_tiny_base, setting_uses_image
 from coralplan.planner.predict import parsed_table, run_planner
-from coralplan.planner.pretrain import pretrain_model, write_corpus
 from coralplan.planner.scores import score_all, write_counterfactual_table, write_planning_table
 from coralplan.planner.targets import adapter_name, shuffle_name
 from coralplan.planner.train import train_adapter
@@ -39,6 +38,10 @@ def _threads(args) -> None:
 
 
 def cmd_pretrain_data(args) -> None:
+    # Imported here: the corpus renderer (coralplan.data.generator, the world models) is
+    # read by the two pretraining commands only, not by every planner job.
+    from coralplan.planner.pretrain import write_corpus
+
     _threads(args)
     cfg = args.pretrain_json
     frame = write_corpus(cfg, args.out_dir)
@@ -47,6 +50,8 @@ def cmd_pretrain_data(args) -> None:
 
 def cmd_pretrain(args) -> None:
     """The tiny base: tokenizer on the pretraining corpus, random init, pretraining."""
+    from coralplan.planner.pretrain import pretrain_model
+
     _threads(args)
     sizes = args.sizes_json
     cfg = args.pretrain_json
@@ -112,16 +117,17 @@ def cmd_predict(args) -> None:
     )
     use_image = setting_uses_image(args.setting)
     meta = {"planner": {"setting": args.setting, "seed": args.seed, **infer}}
+    loaded: dict = {}  # image path -> array, for every run_planner call of this job
     for split in args.splits:
         frame = scorable(read_split(layout.split_file(split, args.splits_dir)))
-        texts = run_planner(planner, frame, args.data_root, use_image)
+        texts = run_planner(planner, frame, args.data_root, use_image, loaded)
         out = layout.prediction_file(spec["name"], split, args.out_root)
         write_parquet(out, parsed_table(frame["record_id"], texts), metadata=meta)
         if args.setting == "full":
             for s in args.shuffle_seeds:
                 # The split's name salts the draw so test and wild get unrelated shuffles.
                 shuffled = shuffled_images(frame, s, salt=_salt(split))
-                texts = run_planner(planner, shuffled, args.data_root, True)
+                texts = run_planner(planner, shuffled, args.data_root, True, loaded)
                 table = parsed_table(shuffled["record_id"], texts)
                 table.insert(1, "image_record", shuffled["image_record"].to_numpy())
                 name = shuffle_name(args.seed, s)
@@ -129,7 +135,7 @@ def cmd_predict(args) -> None:
     if args.counterfactual_split:
         frame = scorable(read_split(layout.split_file(args.counterfactual_split, args.splits_dir)))
         pairs = counterfactual_pairs(frame, args.counterfactual_seed)
-        texts = run_planner(planner, pairs, args.data_root, use_image)
+        texts = run_planner(planner, pairs, args.data_root, use_image, loaded)
         table = parsed_table(pairs["record_id"], texts)
         for col in ("probe", "image_record", "instruction_record"):
             table[col] = pairs[col].to_numpy()
