@@ -480,7 +480,6 @@ class ConstrainedPlanLogits:
         return state
 
     def __call__(self, input_ids: torch.LongTensor, scores: torch.FloatTensor) -> torch.FloatTensor:
-        import torch
 
         n = input_ids.shape[1] - self.prompt_len
         if n > 0 and len(self._states) == input_ids.shape[0] and self._seen == n - 1:
@@ -489,8 +488,14 @@ class ConstrainedPlanLogits:
         else:  # first step, or a call out of sequence: from the root
             self._states = [self._walk(g) for g in input_ids[:, self.prompt_len :].tolist()]
         self._seen = n
+        return self.masked(scores, self._states)
+
+    def masked(self, scores: torch.FloatTensor, states: list[int]) -> torch.FloatTensor:
+        """`scores` with -inf on every token the trie does not allow in each row's state."""
+        import torch
+
         rows = []
-        for state in self._states:
+        for state in states:
             row = self._rows.get(state)
             if row is None:
                 row = torch.full_like(scores[0], float("-inf"))
@@ -559,7 +564,6 @@ def generate(
     """Greedy batched generation; returns the raw decoded answers. With `vision`, image
     features come from (and go to) that cache instead of the pixels of this batch."""
     import torch
-    from transformers import LogitsProcessorList
 
     present = [im for im in images if im is not None]
     if vision is not None and present:
@@ -577,21 +581,112 @@ def generate(
         inputs["mm_encoder_outputs"] = {"image": pooled}
     else:
         inputs = to_device(processor(images, prompts), model)
-    prompt_len = inputs["input_ids"].shape[1]
-    procs = LogitsProcessorList()
     if constrained:
         trie = trie or PlanTrie(processor.tokenizer, processor.eos_id)
-        procs.append(ConstrainedPlanLogits(trie, prompt_len))
     with torch.no_grad():
-        out = model.generate(
-            **inputs,
+        out = greedy_decode(
+            model,
+            inputs,
             max_new_tokens=max_new_tokens,
-            do_sample=False,
-            logits_processor=procs,
-            eos_token_id=processor.eos_id,
-            pad_token_id=processor.pad_id,
+            eos_id=processor.eos_id,
+            pad_id=processor.pad_id,
+            trie=trie if constrained else None,
         )
-    return processor.tokenizer.batch_decode(out[:, prompt_len:], skip_special_tokens=True)
+    return processor.tokenizer.batch_decode(out, skip_special_tokens=True)
+
+
+def greedy_decode(
+    model,
+    inputs: dict[str, Any],
+    *,
+    max_new_tokens: int,
+    eos_id: int,
+    pad_id: int,
+    trie: PlanTrie | None = None,
+) -> list[list[int]]:
+    """The new tokens of greedy search over the KV cache, per row (finished rows padded
+    with `pad_id`), masked by `trie` when given.
+
+    It is `model.generate(do_sample=False)` with `ConstrainedPlanLogits` (tested to give
+    the same tokens) without generate's per-step bookkeeping, and each forward gets
+    generate's inputs: the prompt's 4-row M-RoPE positions (`_prepare_position_ids_for_
+    generation`, text positions first), then the new tokens only, positions and attention
+    mask extended by one per token, `mm_token_type_ids` by zeros, `logits_to_keep=1`, the
+    vision inputs in the prefill only. One change: when every unfinished row is in a trie
+    state that allows a single token (most of a plan's JSON), those tokens need no logits,
+    so the run of them is fed in one forward instead of one forward each."""
+    import torch
+    from transformers import DynamicCache
+
+    base = model.get_base_model() if hasattr(model, "get_base_model") else model
+    ids = inputs["input_ids"]
+    batch = ids.shape[0]
+    extra = {k: v for k, v in inputs.items() if k != "input_ids"}
+    position = base._prepare_position_ids_for_generation(ids, extra)
+    mask = extra.pop("attention_mask")
+    token_types = extra.pop("mm_token_type_ids")
+    prefill_only = ("pixel_values", "mm_encoder_outputs")
+    later = {k: v for k, v in extra.items() if k not in prefill_only}
+    cache = DynamicCache(config=base.config.get_text_config(decoder=True))
+    masks = ConstrainedPlanLogits(trie, 0) if trie is not None else None
+    states = [0] * batch  # each row's trie state after its tokens so far
+    finished = [False] * batch
+    generated: list[list[int]] = [[] for _ in range(batch)]
+    feed = ids
+    while True:
+        n = feed.shape[1]
+        out = model(
+            input_ids=feed,
+            attention_mask=mask,
+            position_ids=position[..., -n:],
+            mm_token_type_ids=token_types[..., -n:],
+            cache=cache,
+            use_cache=True,
+            logits_to_keep=1,
+            return_dict=True,
+            **(extra if feed is ids else later),
+        )
+        cache = out.cache
+        scores = out.logits[:, -1].to(copy=True, dtype=torch.float32)
+        del out
+        if masks is not None:
+            scores = masks.masked(scores, states)
+        chosen = torch.argmax(scores, dim=-1).tolist()
+        run: list[list[int]] = []
+        while chosen is not None:
+            step = [pad_id if done else tok for done, tok in zip(finished, chosen, strict=True)]
+            run.append(step)
+            for i, tok in enumerate(step):
+                generated[i].append(tok)
+                if not finished[i]:
+                    if trie is not None:
+                        states[i] = trie.step(states[i], tok)
+                    finished[i] = tok == eos_id
+            if all(finished) or len(generated[0]) >= max_new_tokens:
+                return generated
+            chosen = _forced(trie, states, finished, pad_id)
+        k = len(run)
+        feed = torch.tensor(run, dtype=ids.dtype, device=ids.device).T.contiguous()
+        mask = torch.cat([mask, mask.new_ones((batch, k))], dim=-1)
+        token_types = torch.cat([token_types, token_types.new_zeros((batch, k))], dim=-1)
+        ahead = torch.arange(1, k + 1, dtype=position.dtype, device=position.device)
+        position = torch.cat([position, position[..., -1:] + ahead], dim=-1)
+
+
+def _forced(trie: PlanTrie | None, states: list[int], finished: list[bool], pad_id: int):
+    """The next token of every row when none has a choice (finished rows: pad), else None."""
+    if trie is None:
+        return None
+    out = []
+    for state, done in zip(states, finished, strict=True):
+        if done:
+            out.append(pad_id)
+            continue
+        allowed = trie.allowed_in(state)
+        if len(allowed) != 1:
+            return None
+        out.append(allowed[0])
+    return out
 
 
 def resolve_compute(compute: dict[str, Any] | None) -> tuple[str, torch.dtype]:

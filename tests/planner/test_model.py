@@ -283,3 +283,42 @@ def test_vision_cache_gives_the_pixel_paths_answers(world, tmp_path):
     again = M.generate(base, proc, [images[i] for i in order], prompts, vision=cache, **kw)
     assert again == M.generate(base, proc, [images[i] for i in order], prompts, **kw)
     assert len(cache.items) <= 4
+
+
+@pytest.mark.parametrize("setting", ["full", "instruction_only"])
+@pytest.mark.parametrize("constrained", [True, False])
+@pytest.mark.parametrize("max_new_tokens", [40, 6])
+def test_greedy_decode_gives_generates_tokens(world, setting, constrained, max_new_tokens):
+    # The hand-written loop (forced runs of the trie fed in one forward) must choose the
+    # tokens transformers' greedy generate chooses with the constrained logits processor.
+    from transformers import LogitsProcessorList
+
+    root, _ = world
+    base, proc = M.load_base(root / "base")
+    rng = np.random.default_rng(11)
+    with_image = M.setting_uses_image(setting)
+    images = [
+        rng.integers(0, 255, (56, 56, 3), dtype=np.uint8) if with_image else None for _ in range(5)
+    ]
+    prompts = [proc.prompt(setting, "inspect " * (i + 1), with_image) for i in range(5)]
+    inputs = M.to_device(proc(images, prompts), base)
+    trie = M.PlanTrie(proc.tokenizer, proc.eos_id)
+    procs = LogitsProcessorList([M.ConstrainedPlanLogits(trie, inputs["input_ids"].shape[1])])
+    with torch.no_grad():
+        want = base.generate(
+            **inputs,
+            max_new_tokens=max_new_tokens,
+            do_sample=False,
+            logits_processor=procs if constrained else LogitsProcessorList(),
+            eos_token_id=proc.eos_id,
+            pad_token_id=proc.pad_id,
+        )[:, inputs["input_ids"].shape[1] :]
+        got = M.greedy_decode(
+            base,
+            inputs,
+            max_new_tokens=max_new_tokens,
+            eos_id=proc.eos_id,
+            pad_id=proc.pad_id,
+            trie=trie if constrained else None,
+        )
+    assert got == want.tolist()
