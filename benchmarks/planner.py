@@ -249,6 +249,24 @@ def step_overheads(planner, base_dir: Path, records, data_root: Path) -> None:
         f"constrained decoding mask: {mask_ms:.2f} ms per step of a batch of 32 "
         f"(walking each row from the root: {walk_ms:.2f} ms)"
     )
+    # Forwards of one decoded batch: forced trie runs go through one forward each, so a
+    # batch takes fewer forwards than it decodes tokens (generate took one per token).
+    batch = records.head(32)
+    prompts = [proc.prompt("full", r.instruction, True) for r in batch.itertuples()]
+    inputs = M.to_device(proc(load_images(batch, data_root), prompts), base)
+    forwards = []
+    hook = base.register_forward_pre_hook(lambda mod, args: forwards.append(1))
+    t0 = time.perf_counter()
+    with torch.no_grad():
+        out = M.greedy_decode(
+            base, inputs, max_new_tokens=64, eos_id=proc.eos_id, pad_id=proc.pad_id, trie=trie
+        )
+    decode_ms = (time.perf_counter() - t0) * 1e3
+    hook.remove()
+    print(
+        f"constrained decoding of {len(batch)} records: {len(out[0])} tokens per row in "
+        f"{len(forwards)} forwards, {decode_ms:.0f} ms (base model, no adapter)"
+    )
 
 
 def pretrain_benchmark(config: dict, fraction: float) -> None:
