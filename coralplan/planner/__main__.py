@@ -22,6 +22,7 @@ from coralplan.planner.data import (
 from coralplan.planner.diagnostics import write_diagnostics
 from coralplan.planner.model import build_tiny_base, setting_uses_image
 from coralplan.planner.predict import parsed_table, run_planner
+from coralplan.planner.pretrain import pretrain_model, write_corpus
 from coralplan.planner.scores import score_all, write_counterfactual_table, write_planning_table
 from coralplan.planner.targets import adapter_name, shuffle_name
 from coralplan.planner.train import train_adapter
@@ -38,10 +39,6 @@ def _threads(args) -> None:
 
 
 def cmd_pretrain_data(args) -> None:
-    # Imported here: the corpus renderer (coralplan.data.generator, the world models) is
-    # read by the two pretraining commands only, not by every planner job.
-    from coralplan.planner.pretrain import write_corpus
-
     _threads(args)
     cfg = args.pretrain_json
     frame = write_corpus(cfg, args.out_dir)
@@ -50,8 +47,6 @@ def cmd_pretrain_data(args) -> None:
 
 def cmd_pretrain(args) -> None:
     """The tiny base: tokenizer on the pretraining corpus, random init, pretraining."""
-    from coralplan.planner.pretrain import pretrain_model
-
     _threads(args)
     sizes = args.sizes_json
     cfg = args.pretrain_json
