@@ -53,31 +53,28 @@ def pooled_features(model, processor, images, pool: str) -> np.ndarray:
     the 2x2 quadrants, concatenated), tokens (every token, concatenated)."""
     import torch
 
+    from coralplan.planner.model import encode_images
+
     out = []
-    with torch.no_grad():
-        for first in range(0, len(images), 64):
-            vis = processor.pixels(images[first : first + 64])
-            toks = model.get_image_features(
-                vis["pixel_values"], vis["image_grid_thw"], return_dict=True
-            ).pooler_output
-            for t, g in zip(toks, vis["image_grid_thw"], strict=True):
-                rows, cols = int(g[1]) // 2, int(g[2]) // 2
-                grid = t.float().reshape(rows, cols, -1)
-                if pool == "mean":
-                    f = grid.mean(dim=(0, 1))
-                elif pool == "grid2":
-                    h, w = rows // 2, cols // 2
-                    f = torch.cat(
-                        [
-                            grid[:h, :w].mean((0, 1)),
-                            grid[:h, w:].mean((0, 1)),
-                            grid[h:, :w].mean((0, 1)),
-                            grid[h:, w:].mean((0, 1)),
-                        ]
-                    )
-                else:
-                    f = grid.reshape(-1)
-                out.append(f.numpy())
+    grids, tokens = encode_images(model, processor, images, chunk=64)
+    for t, g in zip(tokens, grids, strict=True):
+        rows, cols = int(g[1]) // 2, int(g[2]) // 2
+        grid = t.float().reshape(rows, cols, -1)
+        if pool == "mean":
+            f = grid.mean(dim=(0, 1))
+        elif pool == "grid2":
+            h, w = rows // 2, cols // 2
+            f = torch.cat(
+                [
+                    grid[:h, :w].mean((0, 1)),
+                    grid[:h, w:].mean((0, 1)),
+                    grid[h:, :w].mean((0, 1)),
+                    grid[h:, w:].mean((0, 1)),
+                ]
+            )
+        else:
+            f = grid.reshape(-1)
+        out.append(f.numpy())
     return np.stack(out)
 
 

@@ -143,16 +143,8 @@ def exact_ceiling(
 
 def vision_features(model, processor, images: list[np.ndarray]) -> np.ndarray:
     """Mean over image tokens of the vision tower's (merged) output, one row per image."""
-    import torch
-
-    feats = []
-    with torch.no_grad():
-        for first in range(0, len(images), 64):
-            vis = processor.pixels(images[first : first + 64])
-            pixels = vis["pixel_values"].to(model.device, model.dtype)
-            out = model.get_image_features(pixels, vis["image_grid_thw"], return_dict=True)
-            feats += [f.float().mean(dim=0).cpu().numpy() for f in out.pooler_output]
-    return np.stack(feats)
+    _, tokens = M.encode_images(model, processor, images, chunk=64)
+    return np.stack([f.float().mean(dim=0).cpu().numpy() for f in tokens])
 
 
 def colour_statistics(images: list[np.ndarray]) -> np.ndarray:

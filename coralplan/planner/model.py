@@ -424,33 +424,27 @@ class PlanTrie:
     OFF = -1  # the state of a sequence that left the tree: only <|im_end|> is allowed
 
     def __init__(self, tokenizer, eos_id: int):
-        self.root: dict[int, dict] = {}
-        for answer in all_plan_answers():
-            node = self.root
-            for tok in tokenizer(answer, add_special_tokens=False)["input_ids"] + [eos_id]:
-                node = node.setdefault(tok, {})
         self.eos_id = eos_id
-        # The same tree as numbered states (0 is the root), stepped one token at a time by
-        # the logits processor instead of walked from the root at every step.
-        self.children: list[dict[int, int]] = []
-        stack = [(self.root, self._new_state())]
-        while stack:
-            node, state = stack.pop()
-            for tok, child in node.items():
-                self.children[state][tok] = self._new_state()
-                stack.append((child, self.children[state][tok]))
+        # Numbered states (0 is the root): children[state] maps a token to the next state,
+        # so decoding steps each row one token at a time instead of walking from the root.
+        self.children: list[dict[int, int]] = [{}]
+        for answer in all_plan_answers():
+            state = 0
+            for tok in tokenizer(answer, add_special_tokens=False)["input_ids"] + [eos_id]:
+                if tok not in self.children[state]:
+                    self.children[state][tok] = len(self.children)
+                    self.children.append({})
+                state = self.children[state][tok]
 
-    def _new_state(self) -> int:
-        self.children.append({})
-        return len(self.children) - 1
+    def walk(self, generated: list[int]) -> int:
+        """The state `generated` leads to from the root."""
+        state = 0
+        for tok in generated:
+            state = self.step(state, tok)
+        return state
 
     def allowed(self, generated: list[int]) -> list[int]:
-        node = self.root
-        for tok in generated:
-            if tok not in node:
-                return [self.eos_id]
-            node = node[tok]
-        return list(node) or [self.eos_id]
+        return self.allowed_in(self.walk(generated))
 
     def step(self, state: int, tok: int) -> int:
         return self.OFF if state == self.OFF else self.children[state].get(tok, self.OFF)
@@ -473,20 +467,13 @@ class ConstrainedPlanLogits:
         self._seen = -1  # generated tokens the states account for
         self._rows: dict[int, torch.Tensor] = {}
 
-    def _walk(self, generated: list[int]) -> int:
-        state = 0
-        for tok in generated:
-            state = self.trie.step(state, tok)
-        return state
-
     def __call__(self, input_ids: torch.LongTensor, scores: torch.FloatTensor) -> torch.FloatTensor:
-
         n = input_ids.shape[1] - self.prompt_len
         if n > 0 and len(self._states) == input_ids.shape[0] and self._seen == n - 1:
             last = input_ids[:, -1].tolist()
             self._states = [self.trie.step(s, t) for s, t in zip(self._states, last, strict=True)]
         else:  # first step, or a call out of sequence: from the root
-            self._states = [self._walk(g) for g in input_ids[:, self.prompt_len :].tolist()]
+            self._states = [self.trie.walk(g) for g in input_ids[:, self.prompt_len :].tolist()]
         self._seen = n
         return self.masked(scores, self._states)
 
@@ -503,6 +490,28 @@ class ConstrainedPlanLogits:
                 self._rows[state] = row
             rows.append(row)
         return scores + torch.stack(rows)
+
+
+def vision_tokens(model, pixel_values, grid_thw):
+    """The vision tower's merged output, one (tokens, hidden) tensor per image."""
+    return model.get_image_features(pixel_values, grid_thw, return_dict=True).pooler_output
+
+
+def encode_images(model, processor: PlanProcessor, images: list[np.ndarray], chunk: int = 0):
+    """(image_grid_thw rows, vision tokens) per image from the frozen tower, `chunk` images
+    per pass (0: all in one)."""
+    import torch
+
+    step = chunk or max(len(images), 1)
+    grids, tokens = [], []
+    with torch.no_grad():
+        for first in range(0, len(images), step):
+            vis = processor.pixels(images[first : first + step])
+            grid = vis["image_grid_thw"]
+            pixels = vis["pixel_values"].to(model.device, model.dtype)
+            grids.extend(grid)
+            tokens.extend(vision_tokens(model, pixels, grid.to(model.device)))
+    return grids, tokens
 
 
 class VisionCache:
@@ -537,15 +546,8 @@ class VisionCache:
             missing = list(dict.fromkeys(keys))
         if missing:
             first = {k: im for k, im in zip(keys, images, strict=True)}
-            vis = processor.pixels([first[k] for k in missing])
-            with torch.no_grad():
-                feats = model.get_image_features(
-                    vis["pixel_values"].to(model.device, model.dtype),
-                    vis["image_grid_thw"].to(model.device),
-                    return_dict=True,
-                ).pooler_output
-            for k, g, f in zip(missing, vis["image_grid_thw"], feats, strict=True):
-                self.items[k] = (g, f)
+            grids, feats = encode_images(model, processor, [first[k] for k in missing])
+            self.items.update(zip(missing, zip(grids, feats, strict=True), strict=True))
         grids = torch.stack([self.items[k][0] for k in keys])
         return grids, tuple(self.items[k][1] for k in keys)
 

@@ -52,6 +52,7 @@ from coralplan.data.render import World
 from coralplan.io import write_parquet
 from coralplan.layout import RESOURCES
 from coralplan.planner.data import length_grouped_batches, load_image
+from coralplan.planner.model import vision_tokens
 from coralplan.planner.train import apply_gradients
 from coralplan.world.corals import GROWTH_FORMS, POOL_TARGETS
 
@@ -340,11 +341,6 @@ def augment(rng: np.random.Generator, image: np.ndarray) -> np.ndarray:
         x = (1 - a) * x + a * veil
     x += rng.normal(0, rng.uniform(0, 4), x.shape)
     return np.clip(np.round(x), 0, 255).astype(np.uint8)
-
-
-def vision_tokens(model, pixel_values, grid_thw):
-    """The vision tower's merged output, one (tokens, hidden) tensor per image."""
-    return model.get_image_features(pixel_values, grid_thw, return_dict=True).pooler_output
 
 
 def mean_pool(tokens):

@@ -77,20 +77,12 @@ def optimiser_step(model, optim, sched, inputs) -> float:
 
 def encode_examples(base, processor, images, prompts, answers) -> list[Example]:
     """Tokenise every record and encode every image once with the frozen vision tower."""
-    import torch
-
     grids: list[torch.Tensor | None] = [None] * len(prompts)
     features: list[torch.Tensor | None] = [None] * len(prompts)
     with_image = [i for i, im in enumerate(images) if im is not None]
-    with torch.no_grad():
-        for first in range(0, len(with_image), VISION_CHUNK):
-            idx = with_image[first : first + VISION_CHUNK]
-            vis = processor.pixels([images[i] for i in idx])
-            pixels = vis["pixel_values"].to(base.device, base.dtype)
-            grid = vis["image_grid_thw"].to(base.device)
-            out = base.get_image_features(pixels, grid, return_dict=True).pooler_output
-            for i, g, f in zip(idx, vis["image_grid_thw"], out, strict=True):
-                grids[i], features[i] = g, f.to("cpu")
+    encoded = M.encode_images(base, processor, [images[i] for i in with_image], VISION_CHUNK)
+    for i, g, f in zip(with_image, *encoded, strict=True):
+        grids[i], features[i] = g, f.to("cpu")
     examples, positions = [], {}
     for i in range(len(prompts)):
         ids, labels = processor.tokenize(prompts[i], grids[i], answers[i], index=i)
