@@ -47,6 +47,7 @@ limit), sim_time_s, physics_steps. The nominal times are the shaped reference's.
 from __future__ import annotations
 
 import functools
+import math
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -538,16 +539,24 @@ def run_mission(
     veh.current = current.v + current.mean
     ctrl.prime(static_force(pool), veh.rotation(d), veh.thrusters.curve)
 
+    def distance(est, j: int) -> float:
+        # np.linalg.norm of a 3-vector is sqrt(dot): the same sum on Python floats.
+        dx, dy, dz = (est.pos - veh_ref[j]).tolist()
+        return math.sqrt(dx * dx + dy * dy + dz * dz)
+
     def accepted(est, j: int) -> bool:
         yaw = np.arctan2(est.rot[1, 0], est.rot[0, 0])
-        return bool(
-            np.linalg.norm(est.pos - veh_ref[j]) <= acc_r
-            and abs(wrap_angle(yaw_ref[j] - yaw)) <= head_tol
-        )
+        return bool(distance(est, j) <= acc_r and abs(wrap_angle(yaw_ref[j] - yaw)) <= head_tol)
+
+    # The per-step calls, bound once (the loop runs every physics step).
+    mj_step, apply_forces, due, sample = pool.mj.mj_step, veh.apply_forces, nav.due, nav.sample
+    qpos, xmat = d.qpos[veh.qpos : veh.qpos + 3], d.xmat[veh.body]
+    qvel_rates = d.qvel[veh.qvel + 3 : veh.qvel + 6]
+    near_limit = [v - 1e-9 for v in ctrl.ilim.tolist()]  # ctrl.ilim - 1e-9
 
     while True:
         t = k * dt
-        est = nav.estimate(t, veh.body_rates(d))
+        est = nav.estimate(t, np.array(qvel_rates))  # veh.body_rates(d)
         if k % n_cam == 0:
             hooks.frame(t, cam_ref[i], est, segment)
         # Segment bookkeeping (on the navigation estimate, as on the vehicle).
@@ -580,7 +589,7 @@ def run_mission(
         # Progress: the reference waits for a vehicle outside the tracking tolerance.
         limit = i_prim if segment == "approach" else i_end
         ahead = not idle and segment != "tail" and i < limit
-        moving = ahead and np.linalg.norm(est.pos - veh_ref[i]) <= tol
+        moving = ahead and distance(est, i) <= tol
         ff = 1.0 if moving else 0.0
         ref = Reference(
             veh_ref[i], ff * vel_ref[i], ff * acc_ref[i], float(yaw_ref[i]), ff * float(rate_ref[i])
@@ -594,18 +603,20 @@ def run_mission(
         u = ctrl(est, ref, integrate=not waiting)
         if segment in ("primitive", "tail"):
             hold_ticks += 1
-            at_limit += bool(np.any(np.abs(ctrl.integral) >= ctrl.ilim - 1e-9))
+            at_limit += any(
+                abs(v) >= lim for v, lim in zip(ctrl.integral.tolist(), near_limit, strict=True)
+            )
         gain = 1.0
         if hooks.actuate is not None:
             u, gain = hooks.actuate(u)
         veh.thrusters.apply(d, u, gain)
         veh.current = current.step(dt)
         for _ in range(nsub):
-            if nav.due(steps * dt_phys):
-                p_true = np.array(d.qpos[veh.qpos : veh.qpos + 3])
-                nav.sample(steps * dt_phys, p_true, veh.rotation(d))
-            veh.apply_forces(d)
-            pool.mj.mj_step(m, d)
+            if due(steps * dt_phys):
+                # np.array(qpos), veh.rotation(d): copies of the views
+                sample(steps * dt_phys, np.array(qpos), xmat.reshape(3, 3).copy())
+            apply_forces(d)
+            mj_step(m, d)
             steps += 1
         if moving:
             i += 1

@@ -120,9 +120,9 @@ class MarkerOcclusion:
 
     def tracked(self, pos: np.ndarray, rot: np.ndarray) -> bool:
         """Whether the rigid body is solved at this pose (enough markers triangulated)."""
-        if self.shortcut and rot[2, 2] > self.cos_margin:
+        r20, r21, r22 = rot[2].tolist()
+        if self.shortcut and r22 > self.cos_margin:
             z = float(pos[2])
-            r20, r21, r22 = rot[2].tolist()
             heights = [z + r20 * x + r21 * y + r22 * w for x, y, w in self.marker_list]
             if max(heights) < self.camera_floor and min(heights) > self.top:
                 return True
@@ -161,6 +161,9 @@ class MocapNavigation:
         self._block_i = self._gyro_i = self.BLOCK
         self._occluded_until = -1.0
         self._pending: deque = deque()  # (t_available, t_sample, pos, rot)
+        # Per-sample constants, hoisted (the same products as written inline).
+        self._start_p = float(self.p["dropout_per_s"]) * self.period
+        self._latency = self.p["latency_s"]
         self._last: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
         # What the stream delivered: (t_sample, pos, rot, received) per sample.
         self.samples: list[tuple[float, np.ndarray, np.ndarray, bool]] = []
@@ -175,7 +178,7 @@ class MocapNavigation:
         self._block_pos = p["pos_sd_m"] * self.rng.standard_normal((n, 3))
         rv = np.radians(p["rot_sd_deg"]) * self.rng.standard_normal((n, 3))
         self._block_rot = rotvec_to_mat(rv)
-        self._block_u = self.rng.random((n, 2))
+        self._block_u = self.rng.random((n, 2)).tolist()
         self._block_i = 0
 
     def sample(self, t: float, pos_true: np.ndarray, rot_true: np.ndarray) -> None:
@@ -185,10 +188,9 @@ class MocapNavigation:
             self._draw()
         j = self._block_i
         self._block_i += 1
-        p = self.p
         u_start, u_len = self._block_u[j]
-        if t >= self._occluded_until and u_start < p["dropout_per_s"] * self.period:
-            lo, hi = p["dropout_s"]
+        if t >= self._occluded_until and u_start < self._start_p:
+            lo, hi = self.p["dropout_s"]
             self._occluded_until = t + lo + (hi - lo) * u_len
         pos = pos_true + self._block_pos[j]
         rot = rot_true @ self._block_rot[j]
@@ -198,7 +200,7 @@ class MocapNavigation:
             self.hidden += 1
         self.samples.append((t, pos, rot, received))
         if received:
-            self._pending.append((t + p["latency_s"], t, pos, rot))
+            self._pending.append((t + self._latency, t, pos, rot))
 
     def _receive(self, t: float) -> None:
         while self._pending and self._pending[0][0] <= t + 1e-9:
@@ -207,7 +209,14 @@ class MocapNavigation:
                 self._last = (ts, pos, rot, np.zeros(3))
                 continue
             t0, p0, _, v0 = self._last
-            v = v0 + self.p["velocity_filter"] * ((pos - p0) / (ts - t0) - v0)
+            # v0 + f ((pos - p0) / (ts - t0) - v0), elementwise on Python floats.
+            f, dt = self.p["velocity_filter"], ts - t0
+            (x, y, z), (x0, y0, z0), (a, b, c) = pos.tolist(), p0.tolist(), v0.tolist()
+            v = np.array([
+                a + f * ((x - x0) / dt - a),
+                b + f * ((y - y0) / dt - b),
+                c + f * ((z - z0) / dt - c),
+            ])  # fmt: skip
             self._last = (ts, pos, rot, v)
 
     def estimate(self, t: float, omega_true: np.ndarray) -> Estimate | None:

@@ -109,10 +109,12 @@ class T200Curve:
         self.limits_n = (float(self(np.array([-1.0]))[0]), float(self(np.array([1.0]))[0]))
 
     def __call__(self, u: np.ndarray) -> np.ndarray:
-        pwm = PWM_NEUTRAL_US + PWM_SPAN_US * np.clip(u, -1.0, 1.0)
+        # np.minimum(np.maximum(...)) is np.clip without its Python-level wrapper.
+        pwm = PWM_NEUTRAL_US + PWM_SPAN_US * np.minimum(np.maximum(u, -1.0), 1.0)
         out = np.interp(pwm, self.pwm, self.thrust)
-        dead = (pwm > self.deadband_us[0]) & (pwm < self.deadband_us[1])
-        return np.where(dead, 0.0, out)
+        lo, hi = self.deadband_us
+        out[(pwm > lo) & (pwm < hi)] = 0.0
+        return out
 
 
 def camera_xyaxes(tilt_deg: float) -> np.ndarray:

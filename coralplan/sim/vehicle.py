@@ -65,11 +65,14 @@ def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
-def euler_zyx(rot: np.ndarray) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) of a body->world rotation matrix."""
-    yaw = float(np.arctan2(rot[1, 0], rot[0, 0]))
-    pitch = float(-np.arcsin(np.clip(rot[2, 0], -1, 1)))
-    roll = float(np.arctan2(rot[2, 1], rot[2, 2]))
+def euler_zyx(rot) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) of a body->world rotation matrix (array or nested rows)."""
+    (r00, _, _), (r10, _, _), (r20, r21, r22) = rot.tolist() if hasattr(rot, "tolist") else rot
+    # numpy's arctan2/arcsin on the scalars (not math's: the same bits as ever);
+    # min/max is np.clip on a float.
+    yaw = float(np.arctan2(r10, r00))
+    pitch = float(-np.arcsin(min(max(r20, -1.0), 1.0)))
+    roll = float(np.arctan2(r21, r22))
     return roll, pitch, yaw
 
 
@@ -125,10 +128,18 @@ class GaussMarkovCurrent:
         self.v = np.zeros(3)
 
     def step(self, dt: float) -> np.ndarray:
-        noise = self.amp * (self.rng.random(3) - 0.5)
-        noise[2] = 0.0
-        self.v = np.clip((1.0 - dt * self.mu) * self.v + noise, -self.limit, self.limit)
-        return self.mean + self.v
+        # Python floats, elementwise as the array law (the same bits, a tenth the cost).
+        nx, ny, _ = self.rng.random(3).tolist()
+        a, lim, decay = self.amp, self.limit, 1.0 - dt * self.mu
+        vx, vy, vz = self.v.tolist()
+        v = [
+            min(max(decay * vx + a * (nx - 0.5), -lim), lim),
+            min(max(decay * vy + a * (ny - 0.5), -lim), lim),
+            min(max(decay * vz + 0.0, -lim), lim),
+        ]
+        self.v = np.array(v)
+        mx, my, mz = self.mean.tolist()
+        return np.array([mx + v[0], my + v[1], mz + v[2]])
 
 
 class Tether:
@@ -277,6 +288,7 @@ class Vehicle:
         self.current_list = (0.0, 0.0, 0.0)  # world-frame water velocity (m/s)
         self.tether: Tether | None = None
         self.damping_scale = 1.0  # the twin's hull-drag error
+        self._view_data = None
 
     def set_pose(self, data, pos: np.ndarray, yaw: float) -> None:
         data.qpos[self.qpos : self.qpos + 3] = pos
@@ -312,10 +324,10 @@ class Vehicle:
         # tendons too: in free coasting it kept the energy within 0.3 % over 5 s at
         # 5 ms steps, better than the current or a half-step rotation (measured; the
         # explicit forces' error is first order in the step).
-        xmat = data.xmat[self.body]
+        xmat, qvel, qpos, out, wrap = self._views(data)
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = xmat.tolist()
-        self.model.wrap_prm[self.wrap_adr : self.wrap_adr + 9] = xmat[self.AXES]
-        vx, vy, vz, p, q, r = data.qvel[self.qvel : self.qvel + 6].tolist()
+        wrap[:] = (r00, r10, r20, r01, r11, r21, r02, r12, r22)  # xmat[AXES]
+        vx, vy, vz, p, q, r = qvel.tolist()
         cx, cy, cz = self.current_list
         wx, wy, wz = vx - cx, vy - cy, vz - cz
         # Body-frame velocity relative to the water (R^T v) and the body rates.
@@ -326,11 +338,19 @@ class Vehicle:
             p, q, r,
         )  # fmt: skip
         k = -self.damping_scale
-        dls, dqs = self.d_lin_l, self.d_quad_l
-        t = [k * (dls[i] + dqs[i] * abs(nu[i])) * nu[i] for i in range(6)]
+        l0, l1, l2, l3, l4, l5 = self.d_lin_l
+        q0, q1, q2, q3, q4, q5 = self.d_quad_l
+        u, v, w = nu[0], nu[1], nu[2]
+        t = [
+            k * (l0 + q0 * abs(u)) * u,
+            k * (l1 + q1 * abs(v)) * v,
+            k * (l2 + q2 * abs(w)) * w,
+            k * (l3 + q3 * abs(p)) * p,
+            k * (l4 + q4 * abs(q)) * q,
+            k * (l5 + q5 * abs(r)) * r,
+        ]
         # Added mass: -C_A(nu_r) nu_r (Fossen, diagonal M_A) and M_A (omega x v_r).
         ax, ay, az, ap, aq, ar = self.added
-        u, v, w = nu[0], nu[1], nu[2]
         au, av, aw = ax * u, ay * v, az * w
         bp, bq, br = ap * p, aq * q, ar * r
         t[0] += ax * (q * w - r * v) - (q * aw - r * av)
@@ -347,15 +367,28 @@ class Vehicle:
         mx = r00 * t[3] + r01 * t[4] + r02 * t[5] + c * r12 * b
         my = r10 * t[3] + r11 * t[4] + r12 * t[5] - c * r02 * b
         mz = r20 * t[3] + r21 * t[4] + r22 * t[5]
-        out = data.xfrc_applied[self.body]
-        if self.tether is not None and self.tether.enabled:
+        tether = self.tether
+        if tether is not None and tether.enabled:
             rows = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
-            (tx, ty, tz), (ux, uy, uz) = self.tether.wrench(
-                data.qpos[self.qpos : self.qpos + 3].tolist(), rows, (wx, wy, wz), (p, q, r)
-            )
+            (tx, ty, tz), (ux, uy, uz) = tether.wrench(qpos.tolist(), rows, (wx, wy, wz), (p, q, r))
             fx, fy, fz = fx + tx, fy + ty, fz + tz
             mx, my, mz = mx + ux, my + uy, mz + uz
         out[:] = (fx, fy, fz, mx, my, mz)
+
+    def _views(self, data):
+        """Views of `data`'s vehicle rows (xmat, qvel, qpos, xfrc_applied) and the
+        tendon coefficients, made once per MjData: MuJoCo's arrays never move."""
+        if self._view_data is not data:
+            a, b = self.qpos, self.qvel
+            self._view_data = data
+            self._view = (
+                data.xmat[self.body],
+                data.qvel[b : b + 6],
+                data.qpos[a : a + 3],
+                data.xfrc_applied[self.body],
+                self.model.wrap_prm[self.wrap_adr : self.wrap_adr + 9],
+            )
+        return self._view
 
     @property
     def current(self) -> np.ndarray:
@@ -477,6 +510,11 @@ class WaypointController:
         self.limited = False  # the last command saturated a thruster
         self.saturated_ticks = 0
         self.saturated_per_thruster = np.zeros(len(self.alloc.names), int)
+        # The same constants as Python floats for the per-tick arithmetic (`__call__`).
+        self.mass_l, self.kp_l, self.kd_l = self.mass.tolist(), self.kp.tolist(), self.kd.tolist()
+        self.ki_l, self.ilim_l = self.ki.tolist(), self.ilim.tolist()
+        self.kp_att_l, self.kd_att_l = self.kp_att.tolist(), self.kd_att.tolist()
+        self.drag_lin_l, self.drag_l = self.drag_lin.tolist(), self.drag.tolist()
 
     def prime(self, force_w: np.ndarray, rot: np.ndarray, curve, iters: int = 200) -> None:
         """Start from the integral a vehicle holding still converges to: the one whose
@@ -501,49 +539,94 @@ class WaypointController:
         """Back to the station-keeping integral (a moving segment ended)."""
         self.integral = self.held.copy()
 
-    def thrust_map(self, thrust: np.ndarray) -> np.ndarray:
+    def thrust_map(self, thrust) -> np.ndarray:
         """The nominal linear map from desired thrust to command (unclipped)."""
-        top = np.where(thrust >= 0, self.t_fwd, self.t_rev)
-        mag = np.abs(thrust) / top
-        return np.sign(thrust) * np.where(mag > 1e-6, self.deadband + (1 - self.deadband) * mag, 0)
+        return np.array(self._map(np.asarray(thrust, float).tolist()))
+
+    def _map(self, thrust: list[float]) -> list[float]:
+        """`thrust_map` on Python floats: sign(f) (deadband + (1 - deadband) |f| / top)
+        with top the published maximum of f's sign, 0 below 1e-6 of it."""
+        db, fwd, rev = self.deadband, self.t_fwd, self.t_rev
+        slope = 1 - db
+        out = []
+        for f in thrust:
+            mag = abs(f) / (fwd if f >= 0 else rev)
+            sign = 1.0 if f > 0 else (-1.0 if f < 0 else (0.0 if f == 0 else f))  # np.sign
+            out.append(sign * (db + slope * mag if mag > 1e-6 else 0.0))
+        return out
 
     def command(self, thrust: np.ndarray) -> np.ndarray:
         """Desired thrusts -> normalised commands by the nominal map (deadband offset,
         linear to the published maximum), clipped to [-1, 1] with saturation counted."""
-        u = self.thrust_map(thrust)
-        over = np.abs(u) > 1.0
-        self.limited = bool(over.any())
+        u = self._map(thrust.tolist())
+        over = [abs(v) > 1.0 for v in u]
+        self.limited = any(over)
         if self.limited:
             self.saturated_ticks += 1
-            self.saturated_per_thruster += over
-        return np.clip(u, -1.0, 1.0)
+            self.saturated_per_thruster += np.array(over)
+        return np.array([min(max(v, -1.0), 1.0) for v in u])
 
     def __call__(self, est, ref: Reference, integrate: bool = True) -> np.ndarray:
-        """Commands (8,) for a navigation estimate `est` (pos, rot, vel, omega)."""
-        pos, rot, vel, omega = est.pos, est.rot, est.vel, est.omega
-        err = ref.pos - pos
+        """Commands (8,) for a navigation estimate `est` (pos, rot, vel, omega).
+
+        Every 3-vector step is written on Python floats in numpy's operation order
+        (the same bits): `rot.T @ x` as r0i x0 + r1i x1 + r2i x2, which is what numpy
+        computes for it; `rot @ x` stays numpy (its BLAS kernel fuses the products)."""
+        rot = est.rot
+        rows = rot.tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rows
+        px, py, pz = est.pos.tolist()
+        vx, vy, vz = est.vel.tolist()
+        o0, o1, o2 = est.omega.tolist()
+        gx, gy, gz = ref.pos.tolist()
+        e = (gx - px, gy - py, gz - pz)
         if integrate:
-            step = np.where(np.abs(err) <= self.band, self.ki * err * self.dt, 0.0)
-            if self.limited:  # saturated: the integral may only shrink
-                step = np.where(step * self.integral > 0, 0.0, step)
-            self.integral = np.clip(self.integral + step, -self.ilim, self.ilim)
+            dt, band, limited = self.dt, self.band, self.limited
+            new = []
+            for ei, ki, si, lim in zip(
+                e, self.ki_l, self.integral.tolist(), self.ilim_l, strict=True
+            ):
+                step = ki * ei * dt if abs(ei) <= band else 0.0
+                if limited and step * si > 0:  # saturated: the integral may only shrink
+                    step = 0.0
+                new.append(min(max(si + step, -lim), lim))
+            self.integral = np.array(new)
         # Fossen's kd = 2 zeta omega_n m - d: the nominal linear damping already
         # damps the velocity error (the drag is fed forward on the reference).
-        dv = ref.vel - vel
-        force_w = (
-            self.mass * ref.acc
-            + self.kp * err
-            + self.kd * dv
-            - rot @ (self.drag_lin * (rot.T @ dv))
-            + self.integral
-            + np.array([0.0, 0.0, self.net_weight])
+        wx, wy, wz = ref.vel.tolist()
+        d0, d1, d2 = wx - vx, wy - vy, wz - vz
+        dl0, dl1, dl2 = self.drag_lin_l
+        back = (rot @ np.array([
+            dl0 * (r00 * d0 + r10 * d1 + r20 * d2),
+            dl1 * (r01 * d0 + r11 * d1 + r21 * d2),
+            dl2 * (r02 * d0 + r12 * d1 + r22 * d2),
+        ])).tolist()  # fmt: skip
+        m, kp, kd, s = self.mass_l, self.kp_l, self.kd_l, self.integral.tolist()
+        acc, dv, nw = ref.acc.tolist(), (d0, d1, d2), (0.0, 0.0, self.net_weight)
+        f0, f1, f2 = (
+            m[j] * acc[j] + kp[j] * e[j] + kd[j] * dv[j] - back[j] + s[j] + nw[j] for j in range(3)
         )
-        roll, pitch, yaw = euler_zyx(rot)
-        att_err = np.array([-roll, -pitch, wrap_angle(ref.yaw - yaw)])
-        rate_ref = rot.T @ np.array([0.0, 0.0, ref.yaw_rate])
-        torque_b = self.kp_att * att_err + self.kd_att * (rate_ref - omega)
+        roll, pitch, yaw = euler_zyx(rows)
+        yaw_err = (ref.yaw - yaw + math.pi) % (2 * math.pi) - math.pi  # wrap_angle
+        yr = ref.yaw_rate
+        rr = (r00 * 0.0 + r10 * 0.0 + r20 * yr, r01 * 0.0 + r11 * 0.0 + r21 * yr,
+              r02 * 0.0 + r12 * 0.0 + r22 * yr)  # fmt: skip
+        ka, kr = self.kp_att_l, self.kd_att_l
+        torque = [
+            ka[0] * -roll + kr[0] * (rr[0] - o0),
+            ka[1] * -pitch + kr[1] * (rr[1] - o1),
+            ka[2] * yaw_err + kr[2] * (rr[2] - o2),
+        ]
         # Drag feed-forward on the reference velocity with the nominal coefficients;
         # a current is unknown to the controller and left to the integral term.
-        v_body = rot.T @ ref.vel
-        force_b = rot.T @ force_w + (self.drag_lin + self.drag * np.abs(v_body)) * v_body
-        return self.command(self.alloc(np.concatenate([force_b, torque_b])))
+        b0 = r00 * wx + r10 * wy + r20 * wz
+        b1 = r01 * wx + r11 * wy + r21 * wz
+        b2 = r02 * wx + r12 * wy + r22 * wz
+        dq0, dq1, dq2 = self.drag_l
+        wrench = [
+            r00 * f0 + r10 * f1 + r20 * f2 + (dl0 + dq0 * abs(b0)) * b0,
+            r01 * f0 + r11 * f1 + r21 * f2 + (dl1 + dq1 * abs(b1)) * b1,
+            r02 * f0 + r12 * f1 + r22 * f2 + (dl2 + dq2 * abs(b2)) * b2,
+            *torque,
+        ]
+        return self.command(self.alloc(np.array(wrench)))
