@@ -549,7 +549,7 @@ def run_mission(
         return bool(distance(est, j) <= acc_r and abs(wrap_angle(yaw_ref[j] - yaw)) <= head_tol)
 
     # The per-step calls, bound once (the loop runs every physics step).
-    mj_step, apply_forces, due, sample = pool.mj.mj_step, veh.apply_forces, nav.due, nav.sample
+    mj_step, apply_forces, due = pool.mj.mj_step, veh.apply_forces, nav.due
     qpos, xmat = d.qpos[veh.qpos : veh.qpos + 3], d.xmat[veh.body]
     qvel_rates = d.qvel[veh.qvel + 3 : veh.qvel + 6]
     near_limit = [v - 1e-9 for v in ctrl.ilim.tolist()]  # ctrl.ilim - 1e-9
@@ -614,7 +614,7 @@ def run_mission(
         for _ in range(nsub):
             if due(steps * dt_phys):
                 # np.array(qpos), veh.rotation(d): copies of the views
-                sample(steps * dt_phys, np.array(qpos), xmat.reshape(3, 3).copy())
+                nav.sample(steps * dt_phys, np.array(qpos), xmat.reshape(3, 3).copy())
             apply_forces(d)
             mj_step(m, d)
             steps += 1
