@@ -138,8 +138,12 @@ def write_parquet(
         pq.write_table(table, tmp, compression="zstd", write_statistics=False)
 
 
-def read_parquet(path: str | os.PathLike) -> pd.DataFrame:
-    return pq.read_table(path).to_pandas()
+def read_parquet(path: str | os.PathLike, columns: list[str] | None = None) -> pd.DataFrame:
+    """One file as a DataFrame (`columns`: only those). ParquetFile, not read_table:
+    the dataset layer read_table goes through costs a few ms a file, more than a small
+    table's own reading."""
+    with pq.ParquetFile(path) as parquet:
+        return parquet.read(columns=columns).to_pandas()
 
 
 def read_parquet_metadata(path: str | os.PathLike) -> dict[str, Any]:

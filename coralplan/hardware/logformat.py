@@ -249,33 +249,72 @@ def read_motive_csv(path: Path, bodies: tuple[str, ...]) -> tuple[float, dict[st
         if key is None:
             continue
         columns.setdefault(names[j].strip(), {})[key + axes[j].strip().lower()] = j
-    tracks = {}
     data = lines[MOTIVE_HEADER_LINES:]
+    want = ("qx", "qy", "qz", "qw", "px", "py", "pz")
     for body in bodies:
         cols = columns.get(body)
-        want = ("qx", "qy", "qz", "qw", "px", "py", "pz")
         if cols is None or any(k not in cols for k in want):
             raise _err(folder, name, f"no quaternion+position columns for rigid body '{body}'")
-        ts, vals, rows = [], [], []
-        for i, row in enumerate(data, start=MOTIVE_HEADER_LINES + 1):
-            if not row or not any(c.strip() for c in row):
-                continue
-            try:
-                t = float(row[1])
-            except (IndexError, ValueError):
-                raise _err(folder, name, f"row {i}: time cell is not a number") from None
-            cells = [row[cols[k]] if cols[k] < len(row) else "" for k in want]
-            try:
-                vals.append([_float_cell(c) for c in cells])
-            except ValueError:
-                raise _err(folder, name, f"row {i}: non-numeric cell for '{body}'") from None
-            ts.append(t)
-            rows.append(f"row {i}")
+    picks = [[columns[body][k] for k in want] for body in bodies]
+    try:
+        ts, vals, rows = _motive_samples(data, picks)
+    except (IndexError, ValueError):
+        ts = None  # a bad cell: the checking reader below names it
+    tracks = {}
+    for b, body in enumerate(bodies):
+        if ts is None:
+            body_ts, body_vals, body_rows = _motive_samples_checked(
+                folder, name, data, picks[b], body
+            )
+        else:
+            body_ts, body_vals, body_rows = ts, vals[b], rows
         try:
-            tracks[body] = rigid_body_track(body, ts, vals, rows)
+            tracks[body] = rigid_body_track(body, body_ts, body_vals, body_rows)
         except ValueError as exc:
             raise _err(folder, name, str(exc)) from None
     return rate, tracks
+
+
+def _motive_samples(
+    data: list[list[str]], picks: list[list[int]]
+) -> tuple[list[float], list[list[list[float]]], list[str]]:
+    """Times, the picked cells of each body (NaN where blank) and the row names of the
+    data rows, in one pass; raises IndexError/ValueError at any bad cell, for
+    `_motive_samples_checked` to name. float() strips whitespace as _float_cell does."""
+    nan = math.nan
+    ts, rows = [], []
+    vals: list[list[list[float]]] = [[] for _ in picks]
+    for i, row in enumerate(data, start=MOTIVE_HEADER_LINES + 1):
+        if not row or not any(map(str.strip, row)):
+            continue
+        ts.append(float(row[1]))
+        n = len(row)
+        for out, pick in zip(vals, picks, strict=True):
+            out.append([(float(row[j]) if row[j].strip() else nan) if j < n else nan for j in pick])
+        rows.append(f"row {i}")
+    return ts, vals, rows
+
+
+def _motive_samples_checked(
+    folder: Path, name: str, data: list[list[str]], pick: list[int], body: str
+) -> tuple[list[float], list[list[float]], list[str]]:
+    """One body's samples, cell by cell, raising the error that names the bad row."""
+    ts, vals, rows = [], [], []
+    for i, row in enumerate(data, start=MOTIVE_HEADER_LINES + 1):
+        if not row or not any(c.strip() for c in row):
+            continue
+        try:
+            t = float(row[1])
+        except (IndexError, ValueError):
+            raise _err(folder, name, f"row {i}: time cell is not a number") from None
+        cells = [row[j] if j < len(row) else "" for j in pick]
+        try:
+            vals.append([_float_cell(c) for c in cells])
+        except ValueError:
+            raise _err(folder, name, f"row {i}: non-numeric cell for '{body}'") from None
+        ts.append(t)
+        rows.append(f"row {i}")
+    return ts, vals, rows
 
 
 def rigid_body_track(
@@ -292,7 +331,7 @@ def rigid_body_track(
     for ti, v, at in zip(t, qxyzw_pxyz, where, strict=True):
         if ti < last_t:
             raise ValueError(f"{at}: time {ti} decreases (previous {last_t})")
-        if any(math.isnan(x) for x in v):
+        if any(map(math.isnan, v)):
             n_occ += 1  # occlusion: blank cells (folder) or NaN pose (bag)
             continue
         if ti == last_t:

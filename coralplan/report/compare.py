@@ -80,6 +80,8 @@ class Inputs:
     splits: dict[str, pd.DataFrame] = field(default_factory=dict)
     records: pd.DataFrame | None = None
     dhash: pd.DataFrame | None = None
+    # planner_summary() once a planner frame: dozens of numbers and claims read it.
+    _summary: tuple[pd.DataFrame, pd.DataFrame] | None = field(default=None, init=False, repr=False)
 
     @property
     def main_setting(self) -> str:
@@ -109,7 +111,9 @@ class Inputs:
     def planner_summary(self) -> pd.DataFrame:
         if self.planner is None:
             raise Unavailable("no planner scores (results/planner/scores.parquet)")
-        return planner_summary(self.planner)
+        if self._summary is None or self._summary[0] is not self.planner:
+            self._summary = (self.planner, planner_summary(self.planner))
+        return self._summary[1]
 
 
 def split_paired(paired: pd.DataFrame) -> dict[str, pd.DataFrame]:

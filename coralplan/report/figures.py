@@ -17,10 +17,11 @@ import pandas as pd
 
 from coralplan import vocab
 from coralplan.io import atomic_path
-from coralplan.scoring.masks import iou_rle, rle_decode
+from coralplan.scoring.masks import rle_decode
 from coralplan.scoring.metrics import (
     evaluated_frames,
     four_way_counts,
+    frame_ious,
     orbit_span_deg,
 )
 from coralplan.tables import ordered_levels
@@ -566,19 +567,6 @@ def choose_failure_episodes(
     return out
 
 
-def _frame_ious(frames: pd.DataFrame) -> np.ndarray:
-    return np.array(
-        [
-            iou_rle(o, r, (int(h), int(w)))
-            for o, r, h, w in zip(
-                frames["obs_rle"], frames["ref_rle"], frames["mask_h"], frames["mask_w"],
-                strict=True,
-            )
-        ],
-        dtype=float,
-    )  # fmt: skip
-
-
 def mask_overlay(frame: Mapping[str, Any]) -> np.ndarray:
     """RGB image of one logged frame's observed and reference masks (decoded from the
     log's RLE at the logged mask size; the camera pixels themselves are not logged)."""
@@ -683,7 +671,7 @@ def failures(
                 shown = frames[frames["valid"].astype(bool)]
             if shown.empty:
                 shown = frames
-            ious = _frame_ious(shown)
+            ious = frame_ious(shown)
             pos = _shown_frame(kind, shown, ious, criteria)
             img_ax.imshow(mask_overlay(shown.iloc[pos]), interpolation="nearest")
             img_ax.set_xticks([])

@@ -28,12 +28,19 @@ class PublishedError(ValueError):
     """resources/paper/published.yaml is malformed (names the entry)."""
 
 
-@functools.cache
 def load_published(path: str | Path | None = None) -> dict[str, Any]:
     """{'numbers': {id: entry}, 'claims': {id: entry}} in file order."""
-    path = Path(path or PUBLISHED_PATH)
+    return _load_published(Path(path or PUBLISHED_PATH).resolve())
+
+
+# libyaml's parser when PyYAML has it (the same safe constructor; ten times faster).
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+@functools.cache  # one read a process, whichever name the path is given by
+def _load_published(path: Path) -> dict[str, Any]:
     with open(path, encoding="utf-8") as fh:
-        raw = yaml.safe_load(fh)
+        raw = yaml.load(fh, Loader=_SAFE_LOADER)  # noqa: S506 - a safe loader
     numbers: dict[str, dict] = {}
     for i, entry in enumerate(raw.get("numbers") or []):
         where = f"{path}: numbers[{i}] ({entry.get('id', '?')})"

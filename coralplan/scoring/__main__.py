@@ -48,7 +48,9 @@ def cmd_score(args) -> None:
 def cmd_unlabelled(args) -> None:
     """List the unlabelled recordings that every analysis excludes."""
     config = args.config
-    _, unlabelled = rescore.split_labelled(rescore.load_episode(p) for p in args.logs)
+    # The listing reads the logs' metadata only (their footers).
+    metas = [rescore.episode_meta(p) for p in args.logs]
+    unlabelled = [meta for meta in metas if not rescore.is_labelled(meta)]
     prov = provenance(config, note="unlabelled recordings: excluded from all analyses")
     rescore.write_csv(args.out, rescore.unlabelled_listing(unlabelled), prov)
     log.info("%d unlabelled recordings listed", len(unlabelled))

@@ -17,6 +17,8 @@
 
 from __future__ import annotations
 
+import math
+import operator
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -25,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from coralplan.planner.parser import MIN_ACCEPTED_FIELDS
-from coralplan.scoring.masks import iou_rle
+from coralplan.scoring.masks import RunLists, ious_rle
 
 
 @dataclass(frozen=True)
@@ -118,8 +120,11 @@ def survey_span_m(axis_position_m: Iterable[float]) -> float:
     return float(s.max() - s.min())
 
 
-def coverage(primitive: str | None, frames: pd.DataFrame, criteria: Criteria) -> tuple[bool, float]:
-    """(pass, measure) of the executed primitive's coverage criterion on evaluated frames."""
+def coverage(
+    primitive: str | None, frames: Mapping[str, Any], criteria: Criteria
+) -> tuple[bool, float]:
+    """(pass, measure) of the executed primitive's coverage criterion on evaluated frames
+    (a DataFrame, or its columns as arrays)."""
     if primitive == "orbit":
         span = orbit_span_deg(frames["azimuth_deg"])
         return span >= criteria.orbit_min_span_deg, span
@@ -136,24 +141,29 @@ def coverage(primitive: str | None, frames: pd.DataFrame, criteria: Criteria) ->
 
 def evaluated_frames(frames: pd.DataFrame) -> pd.DataFrame:
     """Scored frames: post-transient, excluding only corrupted/unsynchronised ones."""
-    keep = frames["valid"].astype(bool) & frames["post_transient"].astype(bool)
-    return frames.loc[keep]
+    return frames.loc[evaluated(frames["valid"], frames["post_transient"])]
+
+
+def evaluated(valid, post_transient) -> np.ndarray:
+    """Which frames are scored (bool per frame), from their `valid` and
+    `post_transient` flags (missing flags are False)."""
+    return np.asarray(valid).astype(bool) & np.asarray(post_transient).astype(bool)
 
 
 def frame_ious(frames: pd.DataFrame) -> np.ndarray:
-    return np.array(
-        [
-            iou_rle(obs, ref, (int(h), int(w)))
-            for obs, ref, h, w in zip(
-                frames["obs_rle"],
-                frames["ref_rle"],
-                frames["mask_h"],
-                frames["mask_w"],
-                strict=True,
-            )
-        ],
-        dtype=float,
+    """IoU_t of every frame (`masks.iou_rle` of its observed and reference RLE)."""
+    return ious_rle(
+        RunLists.from_lists(list(frames["obs_rle"])),
+        RunLists.from_lists(list(frames["ref_rle"])),
+        mask_shapes(frames["mask_h"], frames["mask_w"]),
     )
+
+
+def mask_shapes(mask_h, mask_w) -> np.ndarray:
+    """(n, 2) rows and columns of each frame's masks."""
+    return np.stack(
+        [np.asarray(mask_h, dtype=np.int64), np.asarray(mask_w, dtype=np.int64)], axis=-1
+    ).reshape(-1, 2)
 
 
 def selected_primitive(episode: Mapping[str, Any]) -> str | None:
@@ -262,11 +272,26 @@ def summarise_outcomes(scores: pd.DataFrame) -> dict[str, Any]:
 
 
 def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Nominal Wilson score interval for k successes in n trials (scipy, method='wilson')."""
-    from scipy.stats import binomtest  # slow to import; episode scoring never needs it
+    """Nominal Wilson score interval for k successes in n trials: scipy's
+    `binomtest(k, n).proportion_ci(confidence, method='wilson')`, the same operations
+    on the same types in the same order (tested equal to it bit for bit), without
+    importing scipy.stats (a second of start-up for the jobs that print intervals)."""
+    from scipy.special import ndtri  # what scipy.stats' binomtest calls
 
-    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
-    return float(ci.low), float(ci.high)
+    k, n = operator.index(k), operator.index(n)
+    if n < 1 or not 0 <= k <= n:
+        raise ValueError(f"Wilson interval needs 0 <= k <= n and n >= 1, got k={k}, n={n}")
+    if not 0 <= confidence <= 1:
+        raise ValueError(f"confidence ({confidence}) must be in the interval [0, 1]")
+    p = k / n
+    z = ndtri(0.5 + 0.5 * confidence)
+    denom = 2 * (n + z**2)
+    center = (2 * n * p + z**2) / denom
+    q = 1 - p
+    delta = z / denom * math.sqrt(4 * n * p * q + z**2)
+    low = 0.0 if k == 0 else center - delta
+    high = 1.0 if k == n else center + delta
+    return float(low), float(high)
 
 
 def verdict_agreement(a: Iterable[Any], b: Iterable[Any]) -> tuple[int, int]:

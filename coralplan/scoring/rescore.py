@@ -27,6 +27,7 @@ import pyarrow.parquet as pq
 
 from coralplan import io, tables, vocab
 from coralplan.scoring import metrics
+from coralplan.scoring.masks import RunLists, ious_rle
 
 SCORE_COLUMNS = [
     "episode_id", "setting", "reference_primitive", "predicted_primitive", "executed_primitive",
@@ -35,34 +36,70 @@ SCORE_COLUMNS = [
 ]  # fmt: skip
 
 
+# The frame columns scoring reads (metrics.evaluated_frames, frame_ious, coverage).
+FRAME_FLAGS = ("valid", "post_transient")
+MEASURE_COLUMNS = ("azimuth_deg", "distance_m", "survey_s_m")
+MASK_SHAPE = ("mask_h", "mask_w")
+RLE_COLUMNS = ("obs_rle", "ref_rle")
+SCORED_COLUMNS = (*FRAME_FLAGS, *MEASURE_COLUMNS, *MASK_SHAPE, *RLE_COLUMNS)
+
+
 @dataclass
 class EpisodeCache:
     meta: dict[str, Any]
-    scored: pd.DataFrame  # evaluated frames (post-transient, valid)
-    ious: np.ndarray
+    # Evaluated frames (post-transient, valid): a DataFrame, or its coverage columns
+    # as arrays (load_episode: a DataFrame a log costs more than scoring it).
+    scored: pd.DataFrame | Mapping[str, np.ndarray]
+    ious: np.ndarray  # IoU_t of each evaluated frame
     n_frames: int
+    # The coverage columns as arrays: the grids rescore each episode dozens of times.
+    measures: dict[str, np.ndarray] = dataclasses.field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.measures = {c: np.asarray(self.scored[c]) for c in MEASURE_COLUMNS if c in self.scored}
+
+
+def episode_meta(path: str | Path, schema=None) -> dict[str, Any]:
+    """The `coralplan.episode` metadata of a frozen log (from its footer only, or
+    from its arrow `schema` when the file is open already)."""
+    schema = pq.read_schema(path) if schema is None else schema
+    raw = (schema.metadata or {}).get(b"coralplan.episode")
+    if raw is None:
+        raise ValueError(f"{path}: no 'coralplan.episode' metadata; not an episode log")
+    return json.loads(raw)
 
 
 def load_episode(path: str | Path) -> EpisodeCache:
     path = Path(path)
-    # One read for frames and metadata (rescoring time is mostly file reading).
-    table = pq.read_table(path)
-    raw = (table.schema.metadata or {}).get(b"coralplan.episode")
-    if raw is None:
-        raise ValueError(f"{path}: no 'coralplan.episode' metadata; not an episode log")
-    meta = json.loads(raw)
-    frames = table.to_pandas()
-    scored = metrics.evaluated_frames(frames)
-    return EpisodeCache(meta, scored, metrics.frame_ious(scored), len(frames))
+    # One open for metadata and frames, and only the columns scoring reads: rescoring
+    # time is mostly file reading; the RLE runs stay arrow buffers (no object a frame).
+    with pq.ParquetFile(path) as parquet:
+        schema = parquet.schema_arrow
+        meta = episode_meta(path, schema)
+        missing = [c for c in SCORED_COLUMNS if c not in schema.names]
+        if missing:
+            raise ValueError(f"{path}: episode log lacks columns {missing}")
+        table = parquet.read(columns=list(SCORED_COLUMNS), use_threads=False)
+    column = {
+        c: table.column(c).to_numpy(zero_copy_only=False)
+        for c in (*FRAME_FLAGS, *MEASURE_COLUMNS, *MASK_SHAPE)
+    }
+    keep = metrics.evaluated(column["valid"], column["post_transient"])
+    scored = {c: column[c][keep] for c in MEASURE_COLUMNS}
+    obs = RunLists.from_arrow(table.column("obs_rle").filter(keep))
+    ref = RunLists.from_arrow(table.column("ref_rle").filter(keep))
+    shapes = metrics.mask_shapes(column["mask_h"][keep], column["mask_w"][keep])
+    return EpisodeCache(meta, scored, ious_rle(obs, ref, shapes), table.num_rows)
 
 
 def score_cached(ep: EpisodeCache, criteria: metrics.Criteria) -> dict[str, Any]:
     """`metrics.score_episode` on a cached episode (same rules, IoUs computed once)."""
     meta = ep.meta
     executed = meta.get("executed_primitive") if meta.get("executable") else None
-    k = metrics.target_keeping(ep.ious, criteria.iou_threshold) if len(ep.scored) else 0.0
+    n_scored = len(ep.ious)
+    k = metrics.target_keeping(ep.ious, criteria.iou_threshold) if n_scored else 0.0
     keeping = k >= criteria.keeping_threshold
-    cov_pass, measure = metrics.coverage(executed, ep.scored, criteria)
+    cov_pass, measure = metrics.coverage(executed, ep.measures, criteria)
     predicted = metrics.selected_primitive(meta)
     out = metrics.episode_outcome(
         meta["reference_primitive"],
@@ -87,8 +124,12 @@ def score_cached(ep: EpisodeCache, criteria: metrics.Criteria) -> dict[str, Any]
         "coverage_pass": bool(cov_pass),
         **out,
         "n_frames": ep.n_frames,
-        "n_scored": int(len(ep.scored)),
+        "n_scored": int(n_scored),
     }
+
+
+def is_labelled(meta: Mapping[str, Any]) -> bool:
+    return bool(meta.get("labelled", True))
 
 
 def split_labelled(
@@ -96,7 +137,7 @@ def split_labelled(
 ) -> tuple[list[EpisodeCache], list[EpisodeCache]]:
     labelled, unlabelled = [], []
     for ep in episodes:
-        (labelled if ep.meta.get("labelled", True) else unlabelled).append(ep)
+        (labelled if is_labelled(ep.meta) else unlabelled).append(ep)
     return labelled, unlabelled
 
 
@@ -112,10 +153,11 @@ def score_all(episodes: list[EpisodeCache], criteria: metrics.Criteria) -> pd.Da
     )
 
 
-def unlabelled_listing(episodes: list[EpisodeCache]) -> pd.DataFrame:
+def unlabelled_listing(metas: list[Mapping[str, Any]]) -> pd.DataFrame:
+    """One row per unlabelled recording (`metas`: their episode metadata)."""
     cols = ["episode_id", "target", "turbidity", "lighting", "task_text", "predicted_primitive",
             "executed_primitive", "executable"]  # fmt: skip
-    return pd.DataFrame([{c: ep.meta.get(c) for c in cols} for ep in episodes], columns=cols)
+    return pd.DataFrame([{c: meta.get(c) for c in cols} for meta in metas], columns=cols)
 
 
 # ----------------------------------------------------------------- tables

@@ -429,3 +429,16 @@ def test_verdict_agreement_needs_equal_lengths():
     assert metrics.verdict_agreement([1, 0, 1], [1, 1, 1]) == (2, 3)
     with pytest.raises(ValueError, match="verdict lists differ in length: 3 vs 2"):
         metrics.verdict_agreement([1, 0, 1], [1, 0])
+
+
+def test_wilson_interval_is_scipys_bit_for_bit():
+    """metrics.wilson_interval repeats binomtest's Wilson arithmetic without scipy.stats."""
+    from scipy.stats import binomtest
+
+    for n in (1, 2, 7, 36, 144, 1000):
+        for k in sorted({0, 1, n // 3, n // 2, n - 1, n}):
+            for confidence in (0.5, 0.9, 0.95, 0.99):
+                ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
+                assert metrics.wilson_interval(k, n, confidence) == (float(ci.low), float(ci.high))
+    with pytest.raises(ValueError):
+        metrics.wilson_interval(3, 2)
