@@ -17,10 +17,10 @@ def rle_encode(mask: np.ndarray) -> list[int]:
         return []
     change = np.flatnonzero(flat[1:] != flat[:-1]) + 1
     bounds = np.concatenate(([0], change, [flat.size]))
-    runs = np.diff(bounds).tolist()
+    runs = np.diff(bounds).tolist()  # Python ints already
     if flat[0]:
         runs.insert(0, 0)
-    return [int(r) for r in runs]
+    return runs
 
 
 def rle_decode(rle: Sequence[int] | None, shape: tuple[int, int]) -> np.ndarray | None:
