@@ -261,6 +261,7 @@ def _shared_renderer_class():
             self._mjr_context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
             self._depth_rendering = False
             self._segmentation_rendering = False
+            self._segment_tables: dict[tuple, np.ndarray] = {}
 
         def instance_mask(self, geom_ids: np.ndarray) -> np.ndarray:
             """`segmentation_mask(render() in segmentation mode, geom_ids)` of the scene
@@ -279,15 +280,30 @@ def _shared_renderer_class():
                 np.copyto(self._scene.flags, flags)
             rgb = rgb.astype(np.uint32)
             segid = rgb[:, :, 0] + rgb[:, :, 1] * (2**8) + rgb[:, :, 2] * (2**16)
-            # Segment id + 1 -> whether that segment is one of the target's geoms
-            # (0, the background, and segments of no visible geom: false).
-            visible = [g for g in self._scene.geoms[: self._scene.ngeom] if g.segid != -1]
-            geom = int(mujoco.mjtObj.mjOBJ_GEOM)
-            table = np.zeros(self._scene.ngeom + 1, bool)
-            table[np.array([g.segid + 1 for g in visible], np.int32)] = np.array(
-                [g.objtype == geom and g.objid in geom_ids for g in visible], bool
+            return np.ascontiguousarray(np.flipud(self._segment_table(geom_ids)[segid]))
+
+        def _segment_table(self, geom_ids: np.ndarray) -> np.ndarray:
+            """Segment id + 1 -> whether that segment is one of the target's geoms (0,
+            the background, and segments of no visible geom: false). Kept per scene
+            composition (each scene geom's segment, object type and id) and target:
+            the scene is rebuilt every frame but almost always the same, and the
+            table costs ten times its key."""
+            geoms = self._scene.geoms[: self._scene.ngeom]
+            key = (
+                tuple(np.asarray(geom_ids).tolist()),
+                tuple((g.segid, g.objtype, g.objid) for g in geoms),
             )
-            return np.ascontiguousarray(np.flipud(table[segid]))
+            table = self._segment_tables.get(key)
+            if table is None:
+                visible = [g for g in geoms if g.segid != -1]
+                geom = int(mujoco.mjtObj.mjOBJ_GEOM)
+                table = np.zeros(self._scene.ngeom + 1, bool)
+                table[np.array([g.segid + 1 for g in visible], np.int32)] = np.array(
+                    [g.objtype == geom and g.objid in geom_ids for g in visible], bool
+                )
+                table.flags.writeable = False
+                self._segment_tables[key] = table
+            return table
 
         def close(self) -> None:
             if self._mjr_context:

@@ -117,6 +117,20 @@ def _majority(big: np.ndarray, f: int) -> np.ndarray:
     return votes * 2 >= f * f
 
 
+def _pinhole(points: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """(N, 2) pixel coordinates of camera-frame points (N, 3) with z > 0: the same
+    arithmetic, bit for bit, as `cv2.projectPoints` with zero rotation, translation and
+    distortion (x * (1/z), then fx * x + cx; tested), without its per-call cost (a sixth
+    of a reference mask)."""
+    iz = 1.0 / points[:, 2]
+    uv = np.empty((len(points), 2))
+    np.multiply(points[:, 0], iz, out=uv[:, 0])
+    np.multiply(points[:, 1], iz, out=uv[:, 1])
+    uv *= (k[0, 0], k[1, 1])
+    uv += (k[0, 2], k[1, 2])
+    return uv
+
+
 def _fill(cam, k, shape, dist=None, r_max=None) -> np.ndarray:
     """uint8 (H, W) mask: one fillConvexPoly per (near-clipped) triangle."""
     h, w = shape
@@ -134,7 +148,10 @@ def _fill(cam, k, shape, dist=None, r_max=None) -> np.ndarray:
             rad = np.hypot(xy[:, 0], xy[:, 1])
             xy = xy * np.where(rad > r_max, r_max / np.maximum(rad, 1e-12), 1.0)[:, None]
             points = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
-        uv, _ = cv2.projectPoints(points, np.zeros(3), np.zeros(3), k, dist)
+        if dist is None:
+            uv = _pinhole(points, k)
+        else:
+            uv, _ = cv2.projectPoints(points, np.zeros(3), np.zeros(3), k, dist)
         uv = np.clip(uv.reshape(-1, 2), -_LIMIT, _LIMIT)
         return np.round(uv * (1 << _SHIFT)).astype(np.int32)
 

@@ -102,3 +102,19 @@ def test_majority_vote_is_the_block_sum(f):
         big = (rng.random((7 * f, 9 * f)) < p).astype(np.uint8)
         block = big.reshape(7, f, 9, f).sum(axis=(1, 3)) * 2 >= f * f
         assert np.array_equal(camera._majority(big, f), block)
+
+
+def test_pinhole_is_opencv_projection_bit_for_bit():
+    # The reference mask's undistorted projection replaces cv2.projectPoints: the
+    # fixed-point vertices, so every mask, stay the same only if every bit does.
+    rng = np.random.default_rng(0)
+    n = 200_000
+    near = np.column_stack([rng.normal(0, 50, (n, 2)), rng.uniform(camera.NEAR_M, 0.05, n)])
+    far = np.column_stack([rng.normal(0, 3, (n, 2)), rng.uniform(0.05, 20.0, n)])
+    plane = np.column_stack([rng.normal(0, 1, (n, 2)), np.ones(n)])
+    for f in (1, 4):
+        k = camera.intrinsics_cv(64.0, 160 * f, 120 * f)
+        for pts in (near, far, plane):
+            uv, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), k, None)
+            ours = camera._pinhole(pts, k)
+            assert np.array_equal(ours.view(np.int64), uv.reshape(-1, 2).view(np.int64))
