@@ -3,7 +3,7 @@ shared by the simulator and the hardware logs.
 
 The reference mask is the registered target geometry (the colony's triangles in
 its body frame, posed by the target-reference pose) projected with the camera
-intrinsics and extrinsics through `cv2.projectPoints`, one `cv2.fillConvexPoly`
+intrinsics and extrinsics (the arithmetic of `cv2.projectPoints`), one `cv2.fillConvexPoly`
 per triangle (a single `fillPoly` over all triangles fills even-odd and leaves
 holes), clipped to the image by construction. Triangles crossing the near plane
 are clipped against it first. Projection ignores occlusion, as a reference from
@@ -117,18 +117,31 @@ def _majority(big: np.ndarray, f: int) -> np.ndarray:
     return votes * 2 >= f * f
 
 
-def _pinhole(points: np.ndarray, k: np.ndarray) -> np.ndarray:
-    """(N, 2) pixel coordinates of camera-frame points (N, 3) with z > 0: the same
-    arithmetic, bit for bit, as `cv2.projectPoints` with zero rotation, translation and
-    distortion (x * (1/z), then fx * x + cx; tested), without its per-call cost (a sixth
-    of a reference mask)."""
+def _project_points(points: np.ndarray, k: np.ndarray, dist: np.ndarray | None) -> np.ndarray:
+    """(N, 2) pixel coordinates of camera-frame points (N, 3) with z > 0: the arithmetic
+    of `cv2.projectPoints` with zero rotation and translation, bit for bit (the same
+    operations in the same order, tested), without its per-call cost (a sixth of a
+    reference mask). Its radial and tangential model of up to 12 coefficients; a tilted
+    sensor (14) goes to OpenCV."""
+    if dist is not None and np.asarray(dist).size > 12:
+        uv, _ = cv2.projectPoints(points, np.zeros(3), np.zeros(3), k, dist)
+        return uv.reshape(-1, 2)
     iz = 1.0 / points[:, 2]
-    uv = np.empty((len(points), 2))
-    np.multiply(points[:, 0], iz, out=uv[:, 0])
-    np.multiply(points[:, 1], iz, out=uv[:, 1])
-    uv *= (k[0, 0], k[1, 1])
-    uv += (k[0, 2], k[1, 2])
-    return uv
+    x, y = points[:, 0] * iz, points[:, 1] * iz
+    if dist is not None:
+        c = np.zeros(12)
+        c[: np.asarray(dist).size] = np.asarray(dist, float).ravel()
+        r2 = x * x + y * y
+        r4 = r2 * r2
+        r6 = r4 * r2
+        a1, a2, a3 = 2 * x * y, r2 + 2 * x * x, r2 + 2 * y * y
+        cdist = 1 + c[0] * r2 + c[1] * r4 + c[4] * r6
+        icdist2 = 1.0 / (1 + c[5] * r2 + c[6] * r4 + c[7] * r6)
+        x, y = (
+            x * cdist * icdist2 + c[2] * a1 + c[3] * a2 + c[8] * r2 + c[9] * r4,
+            y * cdist * icdist2 + c[2] * a3 + c[3] * a1 + c[10] * r2 + c[11] * r4,
+        )
+    return np.stack([x * k[0, 0] + k[0, 2], y * k[1, 1] + k[1, 2]], axis=1)
 
 
 def _fill(cam, k, shape, dist=None, r_max=None) -> np.ndarray:
@@ -148,11 +161,7 @@ def _fill(cam, k, shape, dist=None, r_max=None) -> np.ndarray:
             rad = np.hypot(xy[:, 0], xy[:, 1])
             xy = xy * np.where(rad > r_max, r_max / np.maximum(rad, 1e-12), 1.0)[:, None]
             points = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
-        if dist is None:
-            uv = _pinhole(points, k)
-        else:
-            uv, _ = cv2.projectPoints(points, np.zeros(3), np.zeros(3), k, dist)
-        uv = np.clip(uv.reshape(-1, 2), -_LIMIT, _LIMIT)
+        uv = np.clip(_project_points(points, k, dist), -_LIMIT, _LIMIT)
         return np.round(uv * (1 << _SHIFT)).astype(np.int32)
 
     if front.any():

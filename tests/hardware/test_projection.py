@@ -104,17 +104,20 @@ def test_majority_vote_is_the_block_sum(f):
         assert np.array_equal(camera._majority(big, f), block)
 
 
-def test_pinhole_is_opencv_projection_bit_for_bit():
-    # The reference mask's undistorted projection replaces cv2.projectPoints: the
-    # fixed-point vertices, so every mask, stay the same only if every bit does.
+def test_projection_is_opencv_projection_bit_for_bit():
+    # The reference mask's projection replaces cv2.projectPoints: the fixed-point
+    # vertices, so every mask, stay the same only if every bit does.
     rng = np.random.default_rng(0)
-    n = 200_000
+    n = 100_000
     near = np.column_stack([rng.normal(0, 50, (n, 2)), rng.uniform(camera.NEAR_M, 0.05, n)])
     far = np.column_stack([rng.normal(0, 3, (n, 2)), rng.uniform(0.05, 20.0, n)])
     plane = np.column_stack([rng.normal(0, 1, (n, 2)), np.ones(n)])
+    dists = [None] + [rng.normal(0, 0.1, m) for m in (4, 5, 8, 12, 14)]
     for f in (1, 4):
         k = camera.intrinsics_cv(64.0, 160 * f, 120 * f)
+        k[1, 1] *= 1.01
         for pts in (near, far, plane):
-            uv, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), k, None)
-            ours = camera._pinhole(pts, k)
-            assert np.array_equal(ours.view(np.int64), uv.reshape(-1, 2).view(np.int64))
+            for dist in dists:
+                uv, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), k, dist)
+                ours = camera._project_points(pts, k, dist)
+                assert np.array_equal(ours.view(np.int64), uv.reshape(-1, 2).view(np.int64))
