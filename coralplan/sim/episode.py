@@ -262,25 +262,51 @@ def _shared_renderer_class():
             self._depth_rendering = False
             self._segmentation_rendering = False
             self._segment_tables: dict[tuple, np.ndarray] = {}
+            self._segment_context = None
 
         def instance_mask(self, geom_ids: np.ndarray) -> np.ndarray:
             """`segmentation_mask(render() in segmentation mode, geom_ids)` of the scene
             last updated, through a per-segment lookup table instead of the (H, W, 2)
             object id/type image and `np.isin` (a third of an observed mask's cost).
-            The render, the colour decoding and the vertical flip are render()'s."""
+            The render, the colour decoding and the vertical flip are render()'s, into
+            a framebuffer without multisampling (`_segmentation_context`)."""
             flags = self._scene.flags.copy()
+            offscreen = mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value
             try:
                 self._scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
                 self._scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
                 self._gl_context.make_current()
+                con = self._segmentation_context()
+                mujoco.mjr_setBuffer(offscreen, con)
                 rgb = np.empty((self._height, self._width, 3), dtype=np.uint8)
-                mujoco.mjr_render(self._rect, self._scene, self._mjr_context)
-                mujoco.mjr_readPixels(rgb, None, self._rect, self._mjr_context)
+                mujoco.mjr_render(self._rect, self._scene, con)
+                mujoco.mjr_readPixels(rgb, None, self._rect, con)
             finally:
                 np.copyto(self._scene.flags, flags)
+                mujoco.mjr_setBuffer(offscreen, self._mjr_context)
             rgb = rgb.astype(np.uint32)
             segid = rgb[:, :, 0] + rgb[:, :, 1] * (2**8) + rgb[:, :, 2] * (2**16)
             return np.ascontiguousarray(np.flipud(self._segment_table(geom_ids)[segid]))
+
+        def _segmentation_context(self):
+            """A render context of the model without multisampling, for segmentation:
+            its id image is the multisampled context's, pixel for pixel (tested; the
+            ids are flat colours, not blended at edges), without rasterising and
+            resolving `offsamples` samples a pixel, about half an observed mask's
+            render and read time. The RGB frames keep the model's multisampling."""
+            quality = self._model.vis.quality
+            if quality.offsamples == 0:
+                return self._mjr_context
+            if self._segment_context is None:
+                samples = quality.offsamples
+                quality.offsamples = 0
+                try:
+                    self._segment_context = mujoco.MjrContext(
+                        self._model, mujoco.mjtFontScale.mjFONTSCALE_150.value
+                    )
+                finally:
+                    quality.offsamples = samples
+            return self._segment_context
 
         def _segment_table(self, geom_ids: np.ndarray) -> np.ndarray:
             """Segment id + 1 -> whether that segment is one of the target's geoms (0,
@@ -309,7 +335,10 @@ def _shared_renderer_class():
             if self._mjr_context:
                 with self._gl_context.as_current():
                     self._mjr_context.free()
+                    if self._segment_context is not None:
+                        self._segment_context.free()
             self._mjr_context = None
+            self._segment_context = None
             self._gl_context = None  # the shared context stays for the next pool
 
     return SharedContextRenderer
