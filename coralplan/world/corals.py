@@ -54,7 +54,8 @@ Colours
     Recolour a compiled model with `model.mat_rgba[material ids] = rgba`.
 
 Reference geometry (body frame, metres), for projecting reference masks with
-OpenCV (`cv2.projectPoints` then one `cv2.fillConvexPoly` per triangle):
+OpenCV's camera model (`coralplan.world.camera`: `cv2.projectPoints` arithmetic, then one
+`cv2.fillConvexPoly` per triangle):
     colony.triangles()        -> float array (T, 3, 3)
     colony.reference_point()  -> float array (3,), the colony centre at mid-height
     colony.bounding_radius    -> radius of the sphere about the reference point
