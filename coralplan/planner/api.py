@@ -75,24 +75,32 @@ class AdapterPlanner(Planner):
         batch_size: int = DEFAULT_BATCH_SIZE,
         max_new_tokens: int = DEFAULT_MAX_NEW_TOKENS,
         compute: dict | None = None,
+        base: tuple | None = None,
     ):
+        """`base`: what another planner's `unload()` gave back (the base model, processor
+        and vision cache), wrapped instead of loading `base_dir` again; it must come from
+        the same folder and compute."""
         from peft import PeftModel
 
         model.setting_uses_image(setting)  # validates the name
         adapter_path = Path(adapter_path)
         if not (adapter_path / "adapter_model.safetensors").exists():
             raise FileNotFoundError(f"no adapter at {adapter_path} (adapter_model.safetensors)")
-        device, dtype = model.resolve_compute(compute)
-        base, self.processor = model.load_base(base_dir, dtype=dtype, device=device)
+        if base is None:
+            device, dtype = model.resolve_compute(compute)
+            base = (*model.load_base(base_dir, dtype=dtype, device=device), model.VisionCache())
+        # The vision cache holds the base's frozen-tower features (LoRA never reaches the
+        # vision encoder), so it goes with the base from one adapter to the next.
+        base, self.processor, self.vision = base
         self.model = PeftModel.from_pretrained(base, adapter_path)
         self.model.eval()
+        model.lean_lora(self.model)  # same ops, fewer Python calls per layer
         self.setting = setting
         self.name = name or f"{setting}-{adapter_path.name}"
         self.constrained = constrained
         self.batch_size = batch_size
         self.max_new_tokens = max_new_tokens
         self.trie = model.PlanTrie(self.processor.tokenizer, self.processor.eos_id)
-        self.vision = model.VisionCache()
         self.prompts: dict[str | None, str] = {}  # instruction -> chat prompt
 
     def predict(self, images, texts):
@@ -118,6 +126,14 @@ class AdapterPlanner(Planner):
             )
         return out
 
+    def unload(self) -> tuple:
+        """(base model, processor, vision cache) with this adapter's layers taken out
+        (peft's unload: the base layers put back, nothing merged), for the next adapter
+        over the same base; this planner is unusable afterwards."""
+        base = self.model.unload()
+        self.model = None
+        return base, self.processor, self.vision
+
     def _prompt(self, text: str | None, use_image: bool) -> str:
         if text not in self.prompts:
             self.prompts[text] = self.processor.prompt(self.setting, text, use_image)
@@ -140,8 +156,9 @@ def _check_batch(images, texts, need_images: bool) -> None:
 def load_planner(spec: dict[str, Any], base_dir, adapters_dir, **options) -> Planner:
     """Planner for one `sim.planners` entry ({name, kind, setting, seed}).
 
-    `options` (constrained, batch_size, max_new_tokens, compute = {device, dtype}) go to the
-    adapter planner; defaults are the planner stage's defaults.
+    `options` (constrained, batch_size, max_new_tokens, compute = {device, dtype}, base = an
+    earlier adapter planner's `unload()`) go to the adapter planner; defaults are the planner
+    stage's defaults.
     """
     kind = spec.get("kind")
     name = spec.get("name") or str(kind)

@@ -270,9 +270,10 @@ def heldout_pairs(test: pd.DataFrame, images_per_phrasing: int = HELDOUT_IMAGES,
     return pd.DataFrame(rows)
 
 
-def heldout_accuracy(planner, pairs: pd.DataFrame, data_root) -> dict[str, float]:
-    """Primitive accuracy of one planner on the held-out pairs: overall and per primitive."""
-    images = load_images(pairs, data_root)
+def heldout_accuracy(planner, pairs: pd.DataFrame, data_root, images=None) -> dict[str, float]:
+    """Primitive accuracy of one planner on the held-out pairs: overall and per primitive;
+    `images` are the pairs' images when the caller read them already."""
+    images = load_images(pairs, data_root) if images is None else images
     texts = planner.predict(images, list(pairs["instruction"]))
     hit = np.array([parse_plan(t).primitive for t in texts]) == pairs["primitive"].to_numpy()
     out = {"all": float(hit.mean())}
@@ -399,6 +400,8 @@ def heldout_table(
 ) -> dict[str, dict[str, float]]:
     """Mean over seeds of each adapter setting's held-out accuracies."""
     out = {}
+    images = load_images(pairs, data_root)  # read once for every setting and seed
+    base = None  # loaded by the first planner, then handed on (adapters unloaded, not merged)
     for setting in [s for s in HELDOUT_SETTINGS if s in settings]:
         runs = []
         for seed in seeds:
@@ -408,11 +411,9 @@ def heldout_table(
                 "setting": setting,
                 "seed": int(seed),
             }
-            runs.append(
-                heldout_accuracy(
-                    load_planner(spec, base_dir, adapters_dir, **options), pairs, data_root
-                )
-            )
+            planner = load_planner(spec, base_dir, adapters_dir, base=base, **options)
+            runs.append(heldout_accuracy(planner, pairs, data_root, images))
+            base = planner.unload()
         out[setting] = {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}
     return out
 

@@ -314,6 +314,49 @@ def load_base(base_dir: str | Path, dtype: torch.dtype | None = None, device: st
     return model, PlanProcessor(tokenizer, image_processor)
 
 
+def lean_lora(peft_model) -> int:
+    """Give each LoRA linear layer of `peft_model` a forward with fewer Python calls that
+    computes peft's own ops in peft's order (`base_layer(x) + lora_B(lora_A(x)) * scaling`,
+    F.linear being what nn.Linear calls), so the tokens and every output byte stay the
+    same; the weights are not merged (merging rounds differently). peft's per-call
+    bookkeeping was about 45 % of decode time. A layer in any other state (merged,
+    adapters disabled, dropout, a variant, several adapters, other dtypes or arguments)
+    keeps peft's forward. Returns the number of layers given the lean forward."""
+    import torch
+    from peft.tuners.lora.layer import Linear as LoraLinear
+
+    n = 0
+    for module in peft_model.modules():
+        if type(module) is not LoraLinear:
+            continue
+        names = [a for a in module.active_adapters if a in module.lora_A.keys()]
+        if len(names) != 1 or names[0] in module.lora_variant:
+            continue
+        name = names[0]
+        base, lora_a, lora_b = module.base_layer, module.lora_A[name], module.lora_B[name]
+        plain = all(type(m) is torch.nn.Linear for m in (base, lora_a, lora_b))
+        if not plain or lora_a.bias is not None or lora_b.bias is not None:
+            continue
+        if type(module.lora_dropout[name]) is not torch.nn.Identity:
+            continue
+        module.forward = functools.partial(
+            _lean_lora_forward, module, base, lora_a, lora_b, module.scaling[name]
+        )
+        n += 1
+    return n
+
+
+def _lean_lora_forward(module, base, lora_a, lora_b, scaling, x, *args, **kwargs):
+    from torch.nn.functional import linear
+
+    weight = lora_a.weight
+    # One dtype throughout: peft's input cast and its cast of the sum back are no-ops.
+    same = x.dtype == weight.dtype == base.weight.dtype == lora_b.weight.dtype
+    if args or kwargs or module.merged or module.disable_adapters or not same:
+        return type(module).forward(module, x, *args, **kwargs)
+    return linear(x, base.weight, base.bias) + linear(linear(x, weight), lora_b.weight) * scaling
+
+
 class PlanProcessor:
     """Images + chat prompts -> model inputs (left-padded), and answer labels."""
 

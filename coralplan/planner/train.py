@@ -178,6 +178,7 @@ def train_adapter(
     device, dtype = M.resolve_compute(train_cfg.get("compute"))
     base, processor = M.load_base(base_dir, dtype=dtype, device=device)
     model = lora_model(base, lora_cfg, seed)
+    M.lean_lora(model)  # peft's ops in peft's order, fewer Python calls: same gradients
     trainable = sum(p.numel() for p in model.parameters() if p.requires_grad)
     names = [n for n, p in model.named_parameters() if p.requires_grad]
     if any("visual" in n for n in names):

@@ -207,6 +207,38 @@ def test_lora_is_on_the_language_model_only(world):
     assert kinds == {"q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj"}
 
 
+def test_lean_lora_gives_peft_bits_and_gradients(world):
+    # The lean forward must be peft's ops in peft's order: the same output bits, the same
+    # gradient bits; a layer in a state it does not cover (adapters disabled) keeps peft's.
+    from peft.tuners.lora.layer import Linear as LoraLinear
+
+    from coralplan.planner.train import lora_model
+
+    root, _ = world
+    runs = []
+    for lean in (False, True):
+        base, _ = M.load_base(root / "base")
+        model = lora_model(base, LORA, seed=5)
+        for name, p in model.named_parameters():
+            if "lora_B" in name:  # B starts at zero: give it values so the LoRA term counts
+                with torch.no_grad():
+                    p.copy_(torch.randn(p.shape, generator=torch.Generator().manual_seed(1)))
+        layers = [m for m in model.modules() if type(m) is LoraLinear]
+        n = M.lean_lora(model) if lean else 0
+        assert n == (len(layers) if lean else 0) and layers
+        ids = torch.tensor([[3, 5, 7, 9, 11, 13]])
+        out = model(input_ids=ids, attention_mask=torch.ones_like(ids)).logits
+        out.sum().backward()
+        grads = [p.grad.clone() for p in model.parameters() if p.requires_grad]
+        with torch.no_grad(), model.disable_adapter():
+            plain = model(input_ids=ids, attention_mask=torch.ones_like(ids)).logits
+        runs.append((out.detach(), grads, plain))
+    (out0, grads0, plain0), (out1, grads1, plain1) = runs
+    assert torch.equal(out0, out1) and torch.equal(plain0, plain1)
+    assert not torch.equal(out0, plain0)
+    assert all(torch.equal(a, b) for a, b in zip(grads0, grads1, strict=True))
+
+
 def test_constrained_trie_covers_every_plan(world):
     root, _ = world
     _, proc = M.load_base(root / "base")
