@@ -169,6 +169,17 @@ def test_training_is_deterministic_and_adapter_reloads_identically(world, tmp_pa
     assert all(isinstance(t, str) for t in free.predict(images, texts))
     with pytest.raises(ValueError, match="images"):
         p1.predict(images[:2], texts)
+    # A base handed on by unload() (adapter layers out, nothing merged) serves the next
+    # adapter as a freshly loaded one does.
+    c.rename(adapters / "full" / "seed43")
+    other = {**spec, "seed": 43}
+    fresh = load_planner(other, root / "base", adapters, batch_size=3).predict(images, texts)
+    handed = p1.unload()
+    assert not any("lora_" in n for n, _ in handed[0].named_parameters())
+    p3 = load_planner(other, root / "base", adapters, batch_size=3, base=handed)
+    assert p3.predict(images, texts) == fresh
+    p4 = load_planner(spec, root / "base", adapters, batch_size=3, base=p3.unload())
+    assert p4.predict(images, texts) == out1
 
 
 def test_bfloat16_training_and_inference_run_end_to_end(world, tmp_path):
