@@ -102,6 +102,63 @@ def training_view(image: np.ndarray, side: int) -> np.ndarray:
     return np.asarray(Image.fromarray(crop).resize((side, side), Image.Resampling.BICUBIC))
 
 
+def exact_pixels(image_processor, views: list[np.ndarray]):
+    """What `image_processor(images=views, return_tensors="pt")` returns, bit for bit, for
+    the case every planner call is: transformers' Qwen2VLImageProcessorPil on same-shape
+    uint8 RGB arrays its smart_resize keeps at their size. That processor walks each image
+    through PIL (RGB conversion, a same-size resize, both copies) and numpy calls in
+    Python (about 1 ms an image); here the batch takes its ops at once: float64 times the
+    rescale factor, cast to float32, minus the float32 mean, over the float32 std (its
+    rescale and normalise, elementwise, so the layout does not change a bit), then its
+    patch order. None for anything else (the caller then runs the processor)."""
+    from transformers import BatchFeature, Qwen2VLImageProcessorPil
+    from transformers.models.qwen2_vl.image_processing_pil_qwen2_vl import smart_resize
+
+    ip = image_processor
+    if type(ip) is not Qwen2VLImageProcessorPil or not views:
+        return None
+    if not (ip.do_rescale and ip.do_normalize and ip.do_convert_rgb):
+        return None
+    shape = views[0].shape
+    if any(not isinstance(v, np.ndarray) or v.dtype != np.uint8 or v.shape != shape for v in views):
+        return None
+    p, m, t = ip.patch_size, ip.merge_size, ip.temporal_patch_size
+    if len(shape) != 3 or shape[2] != 3 or shape[0] in (1, 3, 4):
+        return None  # not unambiguously channels-last RGB
+    h, w = shape[:2]
+    size = ip.size
+    if ip.do_resize and smart_resize(
+        h, w, factor=p * m, min_pixels=size["shortest_edge"], max_pixels=size["longest_edge"]
+    ) != (h, w):
+        return None
+    if h % (p * m) or w % (p * m):
+        return None
+    mean = np.array(ip.image_mean, dtype=np.float32)
+    std = np.array(ip.image_std, dtype=np.float32)
+    if mean.shape != (3,) or std.shape != (3,):
+        return None
+    # The processor's per-pixel ops on the 256 values a channel can take, then looked up:
+    # the same float32 results as computing them pixel by pixel.
+    values = (np.arange(256, dtype=np.uint8).astype(np.float64) * ip.rescale_factor).astype(
+        np.float32
+    )
+    table = (values[None, :] - mean[:, None]) / std[:, None]
+    n, gh, gw = len(views), h // p, w // p
+    # Its patch order, taken on the uint8 pixels: (image, row and column blocks, rows and
+    # columns within a merge block, channel, patch row, patch column), each patch repeated
+    # temporal_patch_size times.
+    u = np.stack(views).reshape(n, gh // m, m, p, gw // m, m, p, 3)
+    u = u.transpose(0, 1, 4, 2, 5, 7, 3, 6)
+    out = np.empty((*u.shape[:5], 3, t, p, p), dtype=np.float32)
+    for c in range(3):
+        out[:, :, :, :, :, c] = table[c][u[:, :, :, :, :, c]][:, :, :, :, :, None]
+    grids = np.array([[1, gh, gw]] * n, dtype=np.int64)
+    return BatchFeature(
+        data={"pixel_values": out.reshape(n * gh * gw, 3 * t * p * p), "image_grid_thw": grids},
+        tensor_type="pt",
+    )
+
+
 @functools.cache
 def load_prompt(path: str | None = None) -> dict[str, str]:
     with open(path or PROMPT_PATH, encoding="utf-8") as fh:
@@ -405,7 +462,8 @@ class PlanProcessor:
     def pixels(self, images: list[np.ndarray]) -> dict[str, torch.Tensor]:
         """pixel_values and image_grid_thw of images, through the one image path."""
         views = [training_view(im, self.image_side) for im in images]
-        return self.image_processor(images=views, return_tensors="pt")
+        fast = exact_pixels(self.image_processor, views)
+        return fast if fast is not None else self.image_processor(images=views, return_tensors="pt")
 
     def image_tokens(self, grid_thw: torch.Tensor) -> int:
         """How many <|image_pad|> tokens one image of this patch grid takes."""
