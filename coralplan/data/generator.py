@@ -220,13 +220,21 @@ class _Layout:
     """Non-overlapping footprints on the seabed."""
 
     def __init__(self) -> None:
-        self.items: list[tuple[float, float, float]] = []
+        # Centres and radii in arrays (grown as needed, the first `n` rows used): one
+        # vectorised overlap test per try, the same float64 hypot and sum per item as
+        # a loop over the items.
+        self.n = 0
+        self._xyr = np.empty((3, 32))
 
     def free(self, x: float, y: float, r: float) -> bool:
-        return all(np.hypot(x - a, y - b) > r + c for a, b, c in self.items)
+        a, b, c = self._xyr[:, : self.n]
+        return bool((np.hypot(x - a, y - b) > r + c).all())
 
     def add(self, x: float, y: float, r: float) -> None:
-        self.items.append((x, y, r))
+        if self.n == self._xyr.shape[1]:
+            self._xyr = np.concatenate([self._xyr, np.empty_like(self._xyr)], axis=1)
+        self._xyr[:, self.n] = (x, y, r)
+        self.n += 1
 
     def place(self, rng, r, sampler, tries: int = 25):
         for _ in range(tries):
@@ -437,7 +445,9 @@ def sample_scene(
             if rng.random() < 0.5:  # algal turf on rubble
                 rgb = 0.5 * rgb + 0.5 * np.array([0.33, 0.36, 0.2])
             placements.append(
-                Placement(f"rock{i}", *xy, float(rng.uniform(0, 2 * np.pi)), rgba=np.r_[rgb, 1])
+                Placement(
+                    f"rock{i}", *xy, float(rng.uniform(0, 2 * np.pi)), rgba=np.append(rgb, 1.0)
+                )
             )
 
     ref = np.array([tx, ty, colony.height / 2])
@@ -493,11 +503,11 @@ def sample_scene(
         lookat = ref + rng.normal(0, [0.25 * rb, 0.25 * rb, 0.05 * rb])
     if domain == "wild_indeterminate":
         # Aim off the colony or far away: the reference plan cannot be read off.
-        lookat = np.asarray(lookat) + np.r_[rng.normal(0, 0.4, 2), 0]
+        lookat = np.asarray(lookat) + np.append(rng.normal(0, 0.4, 2), 0.0)
         dist *= rng.uniform(1.0, 2.0)
     if domain in ("wild", "wild_indeterminate"):
         for i in range(int(rng.integers(2, 9))):
-            fp = np.asarray(lookat) + np.r_[rng.normal(0, 1.0, 2), rng.uniform(0.2, 1.2)]
+            fp = np.asarray(lookat) + np.append(rng.normal(0, 1.0, 2), rng.uniform(0.2, 1.2))
             hue = rng.uniform(0.2, 0.95, 3)
             placements.append(
                 Placement(
@@ -506,7 +516,7 @@ def sample_scene(
                     fp[1],
                     float(rng.uniform(0, 2 * np.pi)),
                     float(fp[2]),
-                    np.r_[hue, 1],
+                    np.append(hue, 1.0),
                 )
             )
     scene = Scene(

@@ -17,6 +17,7 @@ region's origin.
 
 from __future__ import annotations
 
+import functools
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -104,14 +105,23 @@ def postprocess(img: np.ndarray, rng: np.random.Generator, post: dict) -> np.nda
         xs = rng.integers(0, w, snow)
         out[ys, xs] = out[ys, xs] * 0.3 + 255 * rng.uniform(0.5, 0.9, (snow, 1)).astype(np.float32)
     if post.get("vignette", 0) > 0:
-        yy, xx = np.mgrid[0:h, 0:w]
-        r2 = ((xx - w / 2 + 0.5) / (w / 2)) ** 2 + ((yy - h / 2 + 0.5) / (h / 2)) ** 2
-        out *= (1 - post["vignette"] * np.clip(r2 / 2, 0, 1))[..., None].astype(np.float32)
+        out *= (1 - post["vignette"] * _vignette_radius(h, w))[..., None].astype(np.float32)
     if post.get("blur", 0) > 0:
         out = cv2.GaussianBlur(out, (0, 0), float(post["blur"]))
     if post.get("noise", 0) > 0:
         out += rng.normal(0, post["noise"], out.shape).astype(np.float32)
     return np.clip(np.round(out), 0, 255).astype(np.uint8)
+
+
+@functools.lru_cache(maxsize=8)
+def _vignette_radius(h: int, w: int) -> np.ndarray:
+    """Squared distance from the image centre over 2 (1 at the corners), clipped to
+    [0, 1]; the same for every image of a size (read-only: it is shared)."""
+    yy, xx = np.mgrid[0:h, 0:w]
+    r2 = ((xx - w / 2 + 0.5) / (w / 2)) ** 2 + ((yy - h / 2 + 0.5) / (h / 2)) ** 2
+    out = np.clip(r2 / 2, 0, 1)
+    out.flags.writeable = False
+    return out
 
 
 @dataclass
@@ -172,6 +182,9 @@ class World:
         self.rock_sizes = rocks
         self.ground_mat = m.material("ground_mat").id
         self._dynamic_geoms = np.concatenate([s.geoms for s in self.slots.values()])
+        self._movable_mocaps = np.array(
+            [s.mocap for k, s in self.slots.items() if k not in POOL_TARGETS]
+        )
         self.far = m.vis.map.zfar * m.stat.extent
         self.renderer = mujoco.Renderer(m, image_size, image_size)
         self.camera = mujoco.MjvCamera()
@@ -267,10 +280,7 @@ class World:
         ox, oy = (POOL_X, 0.0) if scene.region == "pool" else scene.origin
         # Hide every movable object; pool targets stay in their layout.
         m.geom_rgba[self._dynamic_geoms, 3] = 0.0
-        for key, slot in self.slots.items():
-            if key in POOL_TARGETS:
-                continue
-            d.mocap_pos[slot.mocap] = _HIDDEN_POS
+        d.mocap_pos[self._movable_mocaps] = _HIDDEN_POS
         if scene.region == "pool":
             for key in POOL_TARGETS:
                 m.geom_rgba[self.slots[key].geoms, 3] = 1.0

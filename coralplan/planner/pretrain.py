@@ -49,7 +49,7 @@ from coralplan import vocab
 from coralplan.data.generator import SCENE_KINDS, sample_scene, write_png
 from coralplan.data.grammar import draw, pick, range_bin, viewpoint_bin
 from coralplan.data.render import World
-from coralplan.io import write_parquet
+from coralplan.io import remove_folder_partials, write_parquet
 from coralplan.layout import RESOURCES
 from coralplan.planner.data import length_grouped_batches, load_image
 from coralplan.planner.model import vision_tokens
@@ -169,6 +169,7 @@ def render_images(cfg: dict[str, Any], out_dir: str | Path) -> pd.DataFrame:
     lex = load_lexicon()
     out_dir = Path(out_dir)
     (out_dir / "images").mkdir(parents=True, exist_ok=True)
+    remove_folder_partials(out_dir / "images")  # once, not once per image (write_png)
     seed = int(cfg["seed"])
     rows = []
     t0 = time.perf_counter()
@@ -177,7 +178,7 @@ def render_images(cfg: dict[str, Any], out_dir: str | Path) -> pd.DataFrame:
             rng = np.random.default_rng([seed, 22, i])
             scene, form, background = sample_scene(rng, world, rec, rec["kind"], rec["domain"])
             image = f"images/{rec['doc_id']}.png"
-            write_png(out_dir / image, world.render(scene))
+            write_png(out_dir / image, world.render(scene), clean=False)
             text = caption(
                 rng,
                 lex,

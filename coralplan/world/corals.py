@@ -383,7 +383,8 @@ def health_rgba(
 
 # ------------------------------------------------------------------- colony
 def _fmt(a: np.ndarray) -> str:
-    return " ".join(f"{x:.5g}" for x in np.asarray(a).ravel())
+    # Python scalars (tolist) format as numpy's do, with less overhead per number.
+    return " ".join(map("{:.5g}".format, np.asarray(a).ravel().tolist()))
 
 
 def yaw_quat(yaw: float) -> np.ndarray:
@@ -450,13 +451,23 @@ class Colony:
         """(T, 3, 3) body-frame triangles of the whole colony, for mask projection."""
         return self.vertices[self.faces]
 
+    def _cached(self, key: str, compute):
+        # The geometry is fixed per colony and the scene generator asks for these
+        # radii tens of thousands of times.
+        if key not in self._cache:
+            self._cache[key] = compute()
+        return self._cache[key]
+
     @property
     def height(self) -> float:
-        return float(self.vertices[:, 2].max())
+        return self._cached("height", lambda: float(self.vertices[:, 2].max()))
 
     @property
     def footprint_radius(self) -> float:
-        return float(np.linalg.norm(self.vertices[:, :2], axis=1).max())
+        return self._cached(
+            "footprint_radius",
+            lambda: float(np.linalg.norm(self.vertices[:, :2], axis=1).max()),
+        )
 
     def reference_point(self) -> np.ndarray:
         """The target reference point in the body frame: colony centre at mid-height."""
@@ -464,7 +475,10 @@ class Colony:
 
     @property
     def bounding_radius(self) -> float:
-        return float(np.linalg.norm(self.vertices - self.reference_point(), axis=1).max())
+        return self._cached(
+            "bounding_radius",
+            lambda: float(np.linalg.norm(self.vertices - self.reference_point(), axis=1).max()),
+        )
 
     def patch_centroids(self) -> np.ndarray:
         """(N_PATCHES, 3) body-frame area-weighted centroid of each patch."""

@@ -199,10 +199,16 @@ def apply_water(
     if not beta_d.any() and not beta_b.any():
         return rgb.copy()
     r = range_m[..., None]
-    with np.errstate(invalid="ignore"):
-        # exp(-0 * inf) is exp(nan): a zero coefficient attenuates nothing at any range.
-        direct = np.where(beta_d == 0, 1.0, np.exp(-beta_d * r))
-        veil = np.where(beta_b == 0, 0.0, 1 - np.exp(-beta_b * r))
+    if beta_d.all() and beta_b.all():
+        # No zero coefficient (the usual case): the same values as the guarded
+        # branch below, without its two selections.
+        direct = np.exp(-beta_d * r)
+        veil = 1 - np.exp(-beta_b * r)
+    else:
+        with np.errstate(invalid="ignore"):
+            # exp(-0 * inf) is exp(nan): a zero coefficient attenuates nothing at any range.
+            direct = np.where(beta_d == 0, 1.0, np.exp(-beta_d * r))
+            veil = np.where(beta_b == 0, 0.0, 1 - np.exp(-beta_b * r))
     b_inf = _srgb_to_linear(np.asarray(water.b_inf, float))
     if veil_gain is not None:
         veil = veil * np.asarray(veil_gain, float)[..., None]
