@@ -197,3 +197,20 @@ def test_wild_images_look_different():
     mean = {d: np.mean(v) for d, v in floors.items()}
     assert mean["wild"] > 1.3 * mean["synthetic"]
     assert mean["wild_indeterminate"] > mean["wild"]
+
+
+def test_layout_overlap_test_matches_the_pairwise_definition():
+    """`_Layout.free` is the pairwise test hypot(dx, dy) > r + r_item over every placed
+    footprint (vectorised; it grows past its initial capacity)."""
+    from coralplan.data.generator import _Layout
+
+    rng = np.random.default_rng(5)
+    layout, items = _Layout(), []
+    for _ in range(300):
+        x, y, r = rng.uniform(-4, 4), rng.uniform(-4, 4), rng.uniform(0.01, 0.3)
+        expected = all(np.hypot(x - a, y - b) > r + c for a, b, c in items)
+        assert layout.free(x, y, r) == expected
+        if expected:
+            layout.add(x, y, r)
+            items.append((x, y, r))
+    assert layout.n == len(items) > 32
