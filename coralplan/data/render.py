@@ -181,6 +181,8 @@ class World:
             )
         self.rock_sizes = rocks
         self.ground_mat = m.material("ground_mat").id
+        self._ground = m.geom("ground").id
+        self._ground_alpha = float(m.geom_rgba[self._ground, 3])
         self._dynamic_geoms = np.concatenate([s.geoms for s in self.slots.values()])
         self._movable_mocaps = np.array(
             [s.mocap for k, s in self.slots.items() if k not in POOL_TARGETS]
@@ -284,6 +286,10 @@ class World:
         if scene.region == "pool":
             for key in POOL_TARGETS:
                 m.geom_rgba[self.slots[key].geoms, 3] = 1.0
+        # The seabed plane lies wholly beyond the far clipping plane of every pool view
+        # (the regions are POOL_X apart): hiding it there leaves every pixel as it is
+        # and saves drawing its grid (a third of a render).
+        m.geom_rgba[self._ground, 3] = 0.0 if scene.region == "pool" else self._ground_alpha
         for p in scene.placements:
             slot = self.slots.get(p.key)
             if slot is None:
