@@ -375,8 +375,9 @@ def lean_lora(peft_model) -> int:
     """Give each LoRA linear layer of `peft_model` a forward with fewer Python calls that
     computes peft's own ops in peft's order (`base_layer(x) + lora_B(lora_A(x)) * scaling`,
     F.linear being what nn.Linear calls), so the tokens and every output byte stay the
-    same; the weights are not merged (merging rounds differently). peft's per-call
-    bookkeeping was about 45 % of decode time. A layer in any other state (merged,
+    same; the weights are not merged (merging rounds differently). It saves peft's
+    per-call bookkeeping, about 40 us a layer call (measured; small beside a forward).
+    A layer in any other state (merged,
     adapters disabled, dropout, a variant, several adapters, other dtypes or arguments)
     keeps peft's forward. Returns the number of layers given the lean forward."""
     import torch

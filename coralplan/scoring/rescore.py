@@ -47,16 +47,11 @@ SCORED_COLUMNS = (*FRAME_FLAGS, *MEASURE_COLUMNS, *MASK_SHAPE, *RLE_COLUMNS)
 @dataclass
 class EpisodeCache:
     meta: dict[str, Any]
-    # Evaluated frames (post-transient, valid): a DataFrame, or its coverage columns
-    # as arrays (load_episode: a DataFrame a log costs more than scoring it).
+    # The coverage columns of the evaluated frames (post-transient, valid): arrays
+    # (load_episode; a DataFrame a log costs more than scoring it), or a DataFrame.
     scored: pd.DataFrame | Mapping[str, np.ndarray]
     ious: np.ndarray  # IoU_t of each evaluated frame
     n_frames: int
-    # The coverage columns as arrays: the grids rescore each episode dozens of times.
-    measures: dict[str, np.ndarray] = dataclasses.field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        self.measures = {c: np.asarray(self.scored[c]) for c in MEASURE_COLUMNS if c in self.scored}
 
 
 def episode_meta(path: str | Path, schema=None) -> dict[str, Any]:
@@ -99,7 +94,7 @@ def score_cached(ep: EpisodeCache, criteria: metrics.Criteria) -> dict[str, Any]
     n_scored = len(ep.ious)
     k = metrics.target_keeping(ep.ious, criteria.iou_threshold) if n_scored else 0.0
     keeping = k >= criteria.keeping_threshold
-    cov_pass, measure = metrics.coverage(executed, ep.measures, criteria)
+    cov_pass, measure = metrics.coverage(executed, ep.scored, criteria)
     predicted = metrics.selected_primitive(meta)
     out = metrics.episode_outcome(
         meta["reference_primitive"],

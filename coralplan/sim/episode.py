@@ -595,13 +595,12 @@ def run_mission(
 
     # The per-step calls, bound once (the loop runs every physics step).
     mj_step, apply_forces, due = pool.mj.mj_step, veh.apply_forces, nav.due
-    qpos, xmat = d.qpos[veh.qpos : veh.qpos + 3], d.xmat[veh.body]
-    qvel_rates = d.qvel[veh.qvel + 3 : veh.qvel + 6]
+    qpos = d.qpos[veh.qpos : veh.qpos + 3]
     near_limit = [v - 1e-9 for v in ctrl.ilim.tolist()]  # ctrl.ilim - 1e-9
 
     while True:
         t = k * dt
-        est = nav.estimate(t, np.array(qvel_rates))  # veh.body_rates(d)
+        est = nav.estimate(t, veh.body_rates(d))
         if k % n_cam == 0:
             hooks.frame(t, cam_ref[i], est, segment)
         # Segment bookkeeping (on the navigation estimate, as on the vehicle).
@@ -658,8 +657,7 @@ def run_mission(
         veh.current = current.step(dt)
         for _ in range(nsub):
             if due(steps * dt_phys):
-                # np.array(qpos), veh.rotation(d): copies of the views
-                nav.sample(steps * dt_phys, np.array(qpos), xmat.reshape(3, 3).copy())
+                nav.sample(steps * dt_phys, np.array(qpos), veh.rotation(d))
             apply_forces(d)
             mj_step(m, d)
             steps += 1

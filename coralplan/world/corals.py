@@ -428,9 +428,9 @@ class Colony:
     # geometry ---------------------------------------------------------------
     @property
     def _geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if "geom" not in self._cache:
-            self._cache["geom"] = _build_geometry(self.growth_form, self.seed, self.scale)
-        return self._cache["geom"]
+        return self._cached(
+            "geom", lambda: _build_geometry(self.growth_form, self.seed, self.scale)
+        )
 
     @property
     def vertices(self) -> np.ndarray:
@@ -451,9 +451,9 @@ class Colony:
         """(T, 3, 3) body-frame triangles of the whole colony, for mask projection."""
         return self.vertices[self.faces]
 
-    def _cached(self, key: str, compute):
-        # The geometry is fixed per colony and the scene generator asks for these
-        # radii tens of thousands of times.
+    def _cached(self, key, compute):
+        # The geometry is fixed per colony: built, measured and formatted once (the
+        # scene generator asks for the radii tens of thousands of times).
         if key not in self._cache:
             self._cache[key] = compute()
         return self._cache[key]
@@ -508,10 +508,9 @@ class Colony:
         f"{prefix}_hull" that `mjcf_body(..., collide=True)` uses. Kept per colony:
         formatting the vertices is most of a scene build, and the hardware jobs
         compile one pool per recording."""
-        key = ("assets", prefix, collision)
-        if key not in self._cache:
-            self._cache[key] = self._mjcf_assets(prefix, collision)
-        return self._cache[key]
+        return self._cached(
+            ("assets", prefix, collision), lambda: self._mjcf_assets(prefix, collision)
+        )
 
     def _mjcf_assets(self, prefix: str, collision: bool) -> str:
         lines = [
