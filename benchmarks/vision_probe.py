@@ -7,8 +7,8 @@ and primitive, the accuracy on the validation split (95 % bootstrap interval) of
 probes fit on the training split: of the pretrained and of the random-init vision
 features under each pooling of `--pools`, and of the raw colour statistics, with the
 paired differences pretrained - random init and pretrained - colour, under two probes:
-`diagnostics.probe_predictions` (C = 1, the one `planner_diagnostics` uses) and the
-same with C chosen by cross-validation on train (`cv_probe_predictions`); also the
+`diagnostics.probe_predictions` as `planner_diagnostics` uses it (C chosen by 5-fold
+cross-validation on train, "CV") and the same at a fixed C = 1 ("C=1"); also the
 scene kind, through which alone the image tells the primitive. Never the test split:
 choices made with it must not see test.
 
@@ -78,23 +78,6 @@ def pooled_features(model, processor, images, pool: str) -> np.ndarray:
     return np.stack(out)
 
 
-def cv_probe_predictions(train_x, train_y, test_x) -> np.ndarray:
-    """Diagnosis beside the diagnostics' probe (fixed C = 1): the same standardised logistic
-    regression with its L2 strength chosen from 1e-3..10 by 5-fold cross-validated accuracy
-    on the training split alone. At C = 1 the probe can fit the primitive's label noise (the
-    image tells the primitive only through the scene kind, 0.6 of the time), more so the
-    more features a set has: this says how much of the gap is the probe's."""
-    from sklearn.linear_model import LogisticRegression
-    from sklearn.model_selection import GridSearchCV, StratifiedKFold
-    from sklearn.pipeline import make_pipeline
-    from sklearn.preprocessing import StandardScaler
-
-    clf = make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000, random_state=0))
-    grid = {"logisticregression__C": list(np.logspace(-3, 1, 9))}
-    search = GridSearchCV(clf, grid, cv=StratifiedKFold(5), scoring="accuracy")
-    return search.fit(train_x, train_y).predict(test_x)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--configfile", default=None)
@@ -147,10 +130,11 @@ def main() -> None:
         else:
             tr = caps.iloc[:n_train].reset_index(drop=True)
             images = [load_image(corpus_dir / rel) for rel in tr["image"]]
+            maps = [P.load_tissue_map(corpus_dir / rel) for rel in tr["tissue_map"]]
             torch.manual_seed(int(cfg["seed"]))
             heads = P.attribute_heads(model)
             trained["summary"] = P.vision_stage(
-                model, processor, images, P.scene_attributes(tr), heads, cfg
+                model, processor, images, maps, P.scene_attributes(tr), heads, cfg
             )
             trained["heads"] = heads
         trained["seconds"] = time.perf_counter() - t
@@ -175,8 +159,10 @@ def main() -> None:
             with torch.no_grad():
                 feats = torch.as_tensor(x)
                 accs = {
-                    name: float((head(feats).argmax(1).numpy() == labels[name]).mean())
-                    for name, head in trained["heads"].items()
+                    name: float(
+                        (trained["heads"][name](feats).argmax(1).numpy() == labels[name]).mean()
+                    )
+                    for name in P.ATTRIBUTES
                 }
             print("in-domain head accuracy (held-out pretraining renders):", json.dumps(accs))
 
@@ -195,7 +181,10 @@ def main() -> None:
     # ceiling from the image).
     for frame in (train, val):
         frame["scene_kind"] = frame["scene"].str.split("-").str[0]
-    probes = {"C=1": D.probe_predictions, "CV": cv_probe_predictions}
+    probes = {
+        "C=1": lambda tr, y, te: D.probe_predictions(tr, y, te, c=1.0),
+        "CV": D.probe_predictions,
+    }
     for target in ("health", "primitive", "scene_kind"):
         truth = val[target].to_numpy()
         for probe, predict in probes.items():

@@ -248,17 +248,16 @@ planner:
     initializer_range: 0.1 # 0.02 does not learn under LoRA alone
   # Pretraining of the tiny base on a corpus of its own (captioned renders from
   # its own seed, inspection text from resources/pretrain/lexicon.yaml; no
-  # CoralVLM record). Budget: 4 minutes of job time for the stage. Measured in
-  # the cold default run on the idle 2-core machine (2026-12-17, 1 thread):
-  # corpus 23 s, 6 vision passes (300 steps) 26 s, 5 caption/text passes
-  # (1000 steps) 60 s, the pretraining job 96 s in all. lr is an assumption (a
+  # CoralVLM record). Budget: 4 minutes of job time for the stage. vision_epochs
+  # 15 was chosen on the VALIDATION split over 6, 10, 15 and 25
+  # (benchmarks/vision_probe.py, config/README.md). lr is an assumption (a
   # common value for small transformers trained from scratch).
   pretrain:
     seed: 4242
     images: 800
     texts: 2400
     pool_share: 0.2
-    vision_epochs: 6
+    vision_epochs: 15
     vision_lr: 0.002
     epochs: 5
     lr: 0.002

@@ -37,7 +37,7 @@ Scenes: how the image relates to the primitive
     are instead taken from the simulator's start pose (kind `start_view`, any
     primitive), at every turbidity and lighting level (`pool_conditions`).
     Backgrounds: sand or reef rubble (seabed), tiles (pool). Health drives the
-    colony colours (`coralplan.world.corals.health_rgba`); water colour,
+    colony colours (`coralplan.world.corals.health_patches`); water colour,
     turbidity, light and camera effects vary per record. The `scene` column
     holds "<kind>-<background>".
 
@@ -59,7 +59,7 @@ from coralplan.data import grammar
 from coralplan.data.render import FOVY_DEG, POOL_LAYOUT, Placement, Scene, World
 from coralplan.io import atomic_path, remove_folder_partials
 from coralplan.world import optics
-from coralplan.world.corals import GROWTH_FORMS, POOL_TARGETS, health_rgba
+from coralplan.world.corals import GROWTH_FORMS, POOL_TARGETS, health_patches
 
 log = logging.getLogger("coralplan.data.generator")
 
@@ -396,8 +396,8 @@ def sample_scene(
         key = _pick_slot(rng, world, form)
         colony = world.slots[key].colony
         tx, ty, yaw = 0.0, 0.0, float(rng.uniform(0, 2 * np.pi))
-        rgba = health_rgba(health or _neighbour_health(rng, None), _sub_rng(rng))
-        placements.append(Placement(key, tx, ty, yaw, rgba=rgba))
+        rgba, tissue = health_patches(health or _neighbour_health(rng, None), _sub_rng(rng))
+        placements.append(Placement(key, tx, ty, yaw, rgba=rgba, tissue=tissue))
         layout.add(tx, ty, colony.footprint_radius)
         if background == "sand":
             ground = tuple(np.array([0.78, 0.72, 0.56]) * rng.uniform(0.85, 1.1))
@@ -431,8 +431,9 @@ def sample_scene(
             if xy is None:
                 continue
             used.add(nkey)
-            nrgba = health_rgba(_neighbour_health(rng, health), _sub_rng(rng))
-            placements.append(Placement(nkey, *xy, float(rng.uniform(0, 2 * np.pi)), rgba=nrgba))
+            nrgba, ntissue = health_patches(_neighbour_health(rng, health), _sub_rng(rng))
+            yaw_n = float(rng.uniform(0, 2 * np.pi))
+            placements.append(Placement(nkey, *xy, yaw_n, rgba=nrgba, tissue=ntissue))
         for i in range(min(n_rock, len(world.rock_sizes))):
             size = world.rock_sizes[i]
             xy = layout.place(
@@ -604,11 +605,10 @@ def record_rng(seed: int, rec: dict) -> np.random.Generator:
 
 
 def write_png(path: Path, rgb: np.ndarray, clean: bool = True) -> None:
-    """PNG with fixed parameters, written under a temporary name then renamed
-    (`clean`: as `io.atomic_path`)."""
-    ok, buf = cv2.imencode(
-        ".png", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_PNG_COMPRESSION, 3]
-    )
+    """PNG with fixed parameters (RGB, or one channel from a 2-D array), written under a
+    temporary name then renamed (`clean`: as `io.atomic_path`)."""
+    pixels = rgb if rgb.ndim == 2 else cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
+    ok, buf = cv2.imencode(".png", pixels, [cv2.IMWRITE_PNG_COMPRESSION, 3])
     if not ok:
         raise OSError(f"could not encode {path}")
     with atomic_path(path, ".png", clean=clean) as tmp:

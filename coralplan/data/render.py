@@ -62,6 +62,9 @@ class Placement:
     yaw: float = 0.0
     z: float = 0.0
     rgba: np.ndarray | None = None
+    # Colonies: each patch's tissue (index into corals.TISSUES), when the caller needs
+    # the per-pixel ground truth (`World.render(..., segment=True)`).
+    tissue: np.ndarray | None = None
 
 
 @dataclass
@@ -274,8 +277,9 @@ class World:
 </mujoco>"""
 
     # ------------------------------------------------------------------ render
-    def render(self, scene: Scene) -> np.ndarray:
-        """Render one scene: HxWx3 uint8 after water and camera effects."""
+    def render(self, scene: Scene, segment: bool = False):
+        """Render one scene: HxWx3 uint8 after water and camera effects; with `segment`,
+        also the (H, W) int32 id of the geom each pixel shows (-1: none), unblurred."""
         import mujoco  # loaded by __init__ already
 
         m, d = self.model, self.data
@@ -326,7 +330,16 @@ class World:
         h = rgb.shape[0]
         gain = 1 + scene.veil_gradient * (0.5 - (np.arange(h) + 0.5) / h) * 2
         img = optics.apply_water(rgb, rng_m, scene.water, veil_gain=gain[:, None])
-        return postprocess(img, np.random.default_rng(scene.noise_seed), scene.post)
+        img = postprocess(img, np.random.default_rng(scene.noise_seed), scene.post)
+        if not segment:
+            return img
+        r.enable_segmentation_rendering()
+        try:
+            seg = r.render()
+        finally:
+            r.disable_segmentation_rendering()
+        ids = np.where(seg[:, :, 1] == int(mujoco.mjtObj.mjOBJ_GEOM), seg[:, :, 0], -1)
+        return img, ids.astype(np.int32)
 
     def close(self) -> None:
         if getattr(self, "renderer", None) is not None:

@@ -15,7 +15,8 @@ Exact ceiling       what the generator's own annotation model allows (`coralplan
                     naming the plan's own value) the Bayes decision reads the cue when
                     present. All assume the primitive is known; averaged over the split's
                     records (none for a release, which has no visible-state columns);
-linear probe        logistic regression (scikit-learn, fixed seed) on the frozen vision
+linear probe        logistic regression (scikit-learn, fixed seed, L2 strength chosen by
+                    5-fold cross-validation on train) on the frozen vision
                     tower's mean-pooled features, fit on the training split and scored on
                     the synthetic test split, for health and primitive, for the base and
                     (tiny base) the random initialisation it started from, and on 54 raw
@@ -163,15 +164,29 @@ def colour_statistics(images: list[np.ndarray]) -> np.ndarray:
     return np.stack(rows)
 
 
-def probe_predictions(train_x, train_y, test_x, seed: int = 0) -> np.ndarray:
-    """A standardised logistic regression fit on train, its predictions on test."""
+PROBE_C_GRID = tuple(float(c) for c in np.logspace(-3, 1, 9))  # inverse L2 strengths tried
+PROBE_FOLDS = 5
+
+
+def probe_predictions(
+    train_x, train_y, test_x, seed: int = 0, c: float | None = None
+) -> np.ndarray:
+    """A standardised logistic regression fit on train, its predictions on test. Its L2
+    strength is chosen per feature set and target from PROBE_C_GRID by 5-fold
+    cross-validated accuracy on the training split alone (`c` fixes it instead): one fixed
+    C over-fits the primitive's label noise (the image tells the primitive only through
+    the scene kind, 0.6 of the time) the more the more features a set has."""
     from sklearn.linear_model import LogisticRegression
+    from sklearn.model_selection import GridSearchCV, StratifiedKFold
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
 
     clf = make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000, random_state=seed))
-    clf.fit(train_x, train_y)
-    return clf.predict(test_x)
+    if c is not None:
+        return clf.set_params(logisticregression__C=c).fit(train_x, train_y).predict(test_x)
+    grid = {"logisticregression__C": list(PROBE_C_GRID)}
+    search = GridSearchCV(clf, grid, cv=StratifiedKFold(PROBE_FOLDS), scoring="accuracy")
+    return search.fit(train_x, train_y).predict(test_x)
 
 
 def probe_accuracy(train_x, train_y, test_x, test_y, seed: int = 0) -> float:

@@ -314,17 +314,14 @@ def build_tiny_base(
     initialised from `sizes["seed"]`; `train(model, processor)` (pretraining) runs before
     the folder is written. Returns what `train` returned."""
     import torch
-    from transformers import Qwen2_5_VLForConditionalGeneration, Qwen2VLImageProcessorPil
+    from transformers import Qwen2_5_VLForConditionalGeneration
 
     tokenizer = build_tokenizer(tokenizer_texts(texts), sizes["vocab_size"])
     config = tiny_config(tokenizer, sizes)
     torch.manual_seed(sizes["seed"])
-    model = Qwen2_5_VLForConditionalGeneration(config)
+    model = linear_patch_embed(Qwen2_5_VLForConditionalGeneration(config))
     model.eval()
-    pixels = sizes["image_size"] ** 2
-    image_processor = Qwen2VLImageProcessorPil(
-        size={"shortest_edge": pixels, "longest_edge": pixels}, patch_size=14, merge_size=2
-    )
+    image_processor = tiny_image_processor(sizes["image_size"])
     summary = train(model, PlanProcessor(tokenizer, image_processor)) if train else None
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -334,6 +331,16 @@ def build_tiny_base(
     return summary
 
 
+def tiny_image_processor(side: int):
+    """The tiny base's image processor: every image resized to `side` x `side` pixels."""
+    from transformers import Qwen2VLImageProcessorPil
+
+    pixels = side**2
+    return Qwen2VLImageProcessorPil(
+        size={"shortest_edge": pixels, "longest_edge": pixels}, patch_size=14, merge_size=2
+    )
+
+
 def random_init_like(base_dir: str | Path, seed: int):
     """The random initialisation a tiny base started from (its config, torch seed `seed`)."""
     import torch
@@ -341,7 +348,7 @@ def random_init_like(base_dir: str | Path, seed: int):
 
     config = AutoConfig.from_pretrained(base_dir)
     torch.manual_seed(seed)
-    model = Qwen2_5_VLForConditionalGeneration(config)
+    model = linear_patch_embed(Qwen2_5_VLForConditionalGeneration(config))
     return model.eval()
 
 
@@ -366,9 +373,29 @@ def load_base(base_dir: str | Path, dtype: torch.dtype | None = None, device: st
     tokenizer = AutoTokenizer.from_pretrained(base_dir)
     image_processor = AutoImageProcessor.from_pretrained(base_dir)
     model = Qwen2_5_VLForConditionalGeneration.from_pretrained(base_dir, dtype=dtype)
+    linear_patch_embed(model)
     model.to(device)
     model.eval()
     return model, PlanProcessor(tokenizer, image_processor)
+
+
+def linear_patch_embed(model):
+    """Give the vision tower's patch embedding the matrix product its Conv3d computes: the
+    kernel is the whole patch and the stride the kernel, so the convolution is one dot
+    product per patch and filter. The same weights and the same function (not the same
+    float sums); on CPU the Conv3d is a third of a vision training step (mkldnn's
+    backward), the product a few per cent. Returns `model`."""
+    embed = model.model.visual.patch_embed
+    embed.forward = functools.partial(_linear_patch_embed_forward, embed)
+    return model
+
+
+def _linear_patch_embed_forward(embed, hidden_states):
+    from torch.nn.functional import linear
+
+    weight = embed.proj.weight
+    flat = weight.reshape(weight.shape[0], -1)
+    return linear(hidden_states.to(dtype=weight.dtype).reshape(-1, flat.shape[1]), flat)
 
 
 def lean_lora(peft_model) -> int:

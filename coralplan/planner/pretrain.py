@@ -54,7 +54,7 @@ from coralplan.layout import RESOURCES
 from coralplan.planner.data import length_grouped_batches, load_image
 from coralplan.planner.model import vision_tokens
 from coralplan.planner.train import apply_gradients
-from coralplan.world.corals import GROWTH_FORMS, POOL_TARGETS
+from coralplan.world.corals import GROWTH_FORMS, POOL_TARGETS, TISSUES
 
 log = logging.getLogger("coralplan.planner.pretrain")
 
@@ -66,6 +66,7 @@ CORPUS_COLUMNS = [
     "doc_id",
     "kind",
     "image",
+    "tissue_map",
     "text",
     "health",
     "growth_form",
@@ -83,6 +84,15 @@ ATTRIBUTES = {
     "range": ["near", "mid", "far"],
     "lesion": ["no", "yes"],
 }
+# Per-pixel classes of the tissue maps: no coral, then each tissue (corals.TISSUES) of the
+# scene's own colony, then each tissue of any other colony. The vision stage predicts
+# each merged token's share of them: a dense signal where the image-level attributes
+# give one label per image.
+TISSUE_CLASSES = [
+    "none",
+    *(f"main_{t}" for t in TISSUES),
+    *(f"other_{t}" for t in TISSUES),
+]
 
 
 @functools.cache
@@ -164,12 +174,26 @@ def plan_images(cfg: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
+def tissue_map(world: World, scene, ids: np.ndarray, main: str) -> np.ndarray:
+    """(H, W) uint8 index into TISSUE_CLASSES of what each pixel shows, from the geom ids
+    of `World.render(..., segment=True)`; `main` is the scene's own colony's slot."""
+    table = np.zeros(world.model.ngeom + 1, np.uint8)  # geom id + 1 -> class; -1: none
+    colonies = {p.key: p.tissue for p in scene.placements if p.tissue is not None}
+    if scene.region == "pool":
+        colonies = {key: col.patches()[1] for key, col in POOL_TARGETS.items()}
+    for key, tissue in colonies.items():
+        offset = 1 if key == main else 1 + len(TISSUES)
+        table[world.slots[key].geoms + 1] = offset + np.asarray(tissue, np.uint8)
+    return table[ids + 1]
+
+
 def render_images(cfg: dict[str, Any], out_dir: str | Path) -> pd.DataFrame:
     """Render and caption the pretraining images into `out_dir/images/`; return their rows."""
     lex = load_lexicon()
     out_dir = Path(out_dir)
-    (out_dir / "images").mkdir(parents=True, exist_ok=True)
-    remove_folder_partials(out_dir / "images")  # once, not once per image (write_png)
+    for folder in ("images", "tissue"):
+        (out_dir / folder).mkdir(parents=True, exist_ok=True)
+        remove_folder_partials(out_dir / folder)  # once, not once per image (write_png)
     seed = int(cfg["seed"])
     rows = []
     t0 = time.perf_counter()
@@ -177,8 +201,11 @@ def render_images(cfg: dict[str, Any], out_dir: str | Path) -> pd.DataFrame:
         for i, rec in enumerate(plan_images(cfg)):
             rng = np.random.default_rng([seed, 22, i])
             scene, form, background = sample_scene(rng, world, rec, rec["kind"], rec["domain"])
-            image = f"images/{rec['doc_id']}.png"
-            write_png(out_dir / image, world.render(scene), clean=False)
+            image, tissue = f"images/{rec['doc_id']}.png", f"tissue/{rec['doc_id']}.png"
+            rgb, ids = world.render(scene, segment=True)
+            main = rec["target"] if scene.region == "pool" else scene.placements[0].key
+            write_png(out_dir / image, rgb, clean=False)
+            write_png(out_dir / tissue, tissue_map(world, scene, ids, main), clean=False)
             text = caption(
                 rng,
                 lex,
@@ -194,6 +221,7 @@ def render_images(cfg: dict[str, Any], out_dir: str | Path) -> pd.DataFrame:
                     "doc_id": rec["doc_id"],
                     "kind": "caption",
                     "image": image,
+                    "tissue_map": tissue,
                     "text": text,
                     "health": rec["health"],
                     "growth_form": form,
@@ -321,27 +349,86 @@ def scene_attributes(captions: pd.DataFrame) -> dict[str, np.ndarray]:
     return out
 
 
-def augment(rng: np.random.Generator, image: np.ndarray) -> np.ndarray:
+def augment(
+    rng: np.random.Generator,
+    image: np.ndarray,
+    tissue: np.ndarray | None = None,
+    noise: np.ndarray | None = None,
+):
     """Crop, flip, colour and water augmentation of one uint8 image (same size out): a
     random square crop of 70-100 % of the side resized back, a horizontal flip, channel
-    gains and brightness, a blend towards a random water veil, and sensor noise."""
+    gains and brightness, a blend towards a random water veil, and sensor noise (cut from
+    a `noise_bank` if given). With a `tissue` map, returns (image, map), the map cropped
+    and flipped alike (nearest)."""
     from PIL import Image
 
     side = image.shape[0]
     crop = int(round(side * rng.uniform(0.7, 1.0)))
     top, left = (int(rng.integers(0, side - crop + 1)) for _ in range(2))
     out = image[top : top + crop, left : left + crop]
+    if tissue is not None:
+        tissue = tissue[top : top + crop, left : left + crop]
     if crop != side:
         out = np.asarray(Image.fromarray(out).resize((side, side), Image.Resampling.BILINEAR))
+        if tissue is not None:
+            tissue = np.asarray(
+                Image.fromarray(tissue).resize((side, side), Image.Resampling.NEAREST)
+            )
     if rng.random() < 0.5:
         out = out[:, ::-1]
+        if tissue is not None:
+            tissue = tissue[:, ::-1]
     x = out.astype(np.float32) * rng.uniform(0.92, 1.08, 3) * rng.uniform(0.8, 1.2)
     if rng.random() < 0.5:
         veil = rng.uniform([0.05, 0.25, 0.25], [0.3, 0.6, 0.6]) * 255
         a = rng.uniform(0.0, 0.35)
         x = (1 - a) * x + a * veil
-    x += rng.normal(0, rng.uniform(0, 4), x.shape)
-    return np.clip(np.round(x), 0, 255).astype(np.uint8)
+    sigma = rng.uniform(0, 4)
+    if noise is None:
+        x += rng.normal(0, sigma, x.shape).astype(np.float32)
+    else:
+        k, dy, dx = (int(rng.integers(n)) for n in (len(noise), side, side))
+        x += sigma * noise[k, dy : dy + side, dx : dx + side]
+    out = np.clip(np.round(x), 0, 255).astype(np.uint8)
+    return out if tissue is None else (out, tissue)
+
+
+def noise_bank(rng: np.random.Generator, side: int, fields: int = 4) -> np.ndarray:
+    """Unit Gaussian noise fields of twice the image side, for `augment` to cut a random
+    window from: drawing 3 x side^2 normals per image was half of its cost."""
+    return rng.standard_normal((fields, 2 * side, 2 * side, 3), dtype=np.float32)
+
+
+def load_tissue_map(path: Path) -> np.ndarray:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            tissue = np.asarray(im, dtype=np.uint8).copy()
+    except (OSError, ValueError) as err:
+        raise OSError(f"cannot read pretraining tissue map {path}: {err}") from err
+    if tissue.ndim != 2 or tissue.max(initial=0) >= len(TISSUE_CLASSES):
+        raise ValueError(f"pretraining tissue map {path}: not a 2-D map of TISSUE_CLASSES")
+    return tissue
+
+
+def token_shares(maps: list[np.ndarray], token_px: int) -> np.ndarray:
+    """(images * tokens, classes) share of each TISSUE_CLASSES class in every merged
+    token's `token_px` square, tokens row-major as the vision tower emits them."""
+    stack = np.stack(maps)
+    n, h, w = stack.shape
+    rows, cols = h // token_px, w // token_px
+    token = (np.arange(h)[:, None] // token_px) * cols + np.arange(w)[None, :] // token_px
+    token = token[None] + (rows * cols) * np.arange(n)[:, None, None]
+    k = len(TISSUE_CLASSES)
+    counts = np.bincount((token * k + stack).ravel(), minlength=n * rows * cols * k)
+    return (counts.reshape(-1, k) / float(token_px * token_px)).astype(np.float32)
+
+
+def token_pixels(model) -> int:
+    """Side in pixels of the square one merged vision token covers."""
+    vc = model.config.vision_config
+    return int(vc.patch_size * vc.spatial_merge_size)
 
 
 def mean_pool(tokens):
@@ -352,29 +439,36 @@ def mean_pool(tokens):
 
 
 def attribute_heads(model):
-    """One linear head per scene attribute on the pooled vision output (discarded after
-    pretraining: the base keeps only what they taught the vision tower)."""
+    """One linear head per scene attribute on the pooled vision output, and one on every
+    merged token for its tissue shares (discarded after pretraining: the base keeps only
+    what they taught the vision tower)."""
     import torch
 
     hidden = model.config.vision_config.out_hidden_size
-    return torch.nn.ModuleDict(
-        {name: torch.nn.Linear(hidden, len(classes)) for name, classes in ATTRIBUTES.items()}
-    )
+    sizes = {name: len(classes) for name, classes in ATTRIBUTES.items()}
+    sizes["tissue"] = len(TISSUE_CLASSES)
+    return torch.nn.ModuleDict({name: torch.nn.Linear(hidden, k) for name, k in sizes.items()})
 
 
-def attribute_loss(heads, pooled, labels: dict, idx):
+def attribute_loss(heads, tokens, labels: dict, idx, shares: np.ndarray):
+    """Mean of the image-level cross-entropies (one per attribute, on the mean-pooled
+    tokens) and the tokens' cross-entropy against their tissue shares."""
     import torch
 
+    pooled = mean_pool(tokens)
     losses = [
-        torch.nn.functional.cross_entropy(head(pooled), torch.as_tensor(labels[name][idx]))
-        for name, head in heads.items()
+        torch.nn.functional.cross_entropy(heads[name](pooled), torch.as_tensor(labels[name][idx]))
+        for name in ATTRIBUTES
     ]
+    logp = torch.log_softmax(heads["tissue"](torch.cat(list(tokens))), dim=-1)
+    losses.append(-(torch.as_tensor(shares) * logp).sum(dim=-1).mean())
     return torch.stack(losses).mean()
 
 
-def vision_stage(model, processor, images, labels, heads, cfg: dict) -> dict:
-    """Train the vision tower (and the heads) to predict the scene attributes of augmented
-    renders: a direct image signal the caption loss does not give."""
+def vision_stage(model, processor, images, tissue_maps, labels, heads, cfg: dict) -> dict:
+    """Train the vision tower (and the heads) to predict the scene attributes and the
+    tokens' tissue shares of augmented renders: a direct image signal the caption loss
+    does not give."""
     import torch
 
     epochs, batch = int(cfg["vision_epochs"]), int(cfg["batch_size"])
@@ -385,15 +479,20 @@ def vision_stage(model, processor, images, labels, heads, cfg: dict) -> dict:
     total = epochs * math.ceil(len(images) / batch)
     optim = torch.optim.AdamW(params, lr=float(cfg["vision_lr"]), weight_decay=0.0)
     sched = _schedule(optim, total)
+    token_px = token_pixels(model)
+    noise = noise_bank(rng, images[0].shape[0])
     model.train()
     losses, t0, step = [], time.perf_counter(), 0
     for _ in range(epochs):
         order = rng.permutation(len(images))
         for first in range(0, len(order), batch):
             idx = order[first : first + batch]
-            vis = processor.pixels([augment(rng, images[i]) for i in idx])
-            pooled = mean_pool(vision_tokens(model, vis["pixel_values"], vis["image_grid_thw"]))
-            losses.append(apply_gradients(optim, sched, attribute_loss(heads, pooled, labels, idx)))
+            pairs = [augment(rng, images[i], tissue_maps[i], noise) for i in idx]
+            vis = processor.pixels([image for image, _ in pairs])
+            tokens = vision_tokens(model, vis["pixel_values"], vis["image_grid_thw"])
+            shares = token_shares([tissue for _, tissue in pairs], token_px)
+            loss = attribute_loss(heads, tokens, labels, idx, shares)
+            losses.append(apply_gradients(optim, sched, loss))
             step += 1
             if step % int(cfg["log_every"]) == 0 or step == total:
                 log.info(
@@ -433,10 +532,12 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
     texts = corpus[corpus["kind"] == "text"].reset_index(drop=True)
     prompt = caption_prompt(processor.tokenizer)
     images = [load_image(Path(root) / rel) for rel in captions["image"]]
+    tissue_maps = [load_tissue_map(Path(root) / rel) for rel in captions["tissue_map"]]
     labels = scene_attributes(captions)
     torch.manual_seed(int(cfg["seed"]))
     heads = attribute_heads(model)
-    vision_summary = vision_stage(model, processor, images, labels, heads, cfg)
+    vision_summary = vision_stage(model, processor, images, tissue_maps, labels, heads, cfg)
+    token_px = token_pixels(model)
     # Pixel patches of every image, computed once (the processor is deterministic).
     pixels, grids = [], []
     for first in range(0, len(images), 64):
@@ -484,7 +585,8 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
                     "image": BaseModelOutputWithPooling(pooler_output=tokens)
                 }
                 loss = model(**inputs).loss
-                loss = loss + attribute_loss(heads, mean_pool(tokens), labels, idx)
+                shares = token_shares([tissue_maps[i] for i in idx], token_px)
+                loss = loss + attribute_loss(heads, tokens, labels, idx, shares)
             else:
                 inputs = processor.collate([txt_examples[i] for i in idx], with_labels=True)
                 loss = model(**inputs).loss

@@ -347,10 +347,22 @@ _BLEACHED_FRACTION = {
 }
 
 
+# What each patch of a colony shows (`health_patches`): tissue classes, in this order.
+TISSUES = ("pigmented", "bleached", "pale", "dead")
+
+
 def health_rgba(
     health: str, rng: np.random.Generator, n_patches: int = N_PATCHES, pigment: int | None = None
 ) -> np.ndarray:
-    """Per-patch RGBA (n_patches x 4) for a health state.
+    """Per-patch RGBA (n_patches x 4) for a health state (`health_patches`' colours)."""
+    return health_patches(health, rng, n_patches, pigment)[0]
+
+
+def health_patches(
+    health: str, rng: np.random.Generator, n_patches: int = N_PATCHES, pigment: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-patch RGBA (n_patches x 4) for a health state, and each patch's tissue (index
+    into `TISSUES`: what the patch shows, the renderer's ground truth per pixel).
 
     healthy: every patch pigmented (one pigment, per-patch jitter);
     partial_bleaching: 20-50 % of the patches white, the rest pigmented;
@@ -363,10 +375,12 @@ def health_rgba(
     base = _PIGMENTS[int(rng.integers(len(_PIGMENTS))) if pigment is None else pigment]
     jitter = rng.uniform(0.85, 1.15, size=(n_patches, 1)) * rng.uniform(0.95, 1.05, (n_patches, 3))
     rgb = np.clip(base[None] * jitter, 0, 1)
+    tissue = np.zeros(n_patches, dtype=np.uint8)
     if health == "dead":
         turf = rng.uniform(0.3, 0.8, size=(n_patches, 1))
         rgb = (1 - turf) * _DEAD_GREY + turf * _ALGAL_TURF
         rgb = rgb * rng.uniform(0.8, 1.1, size=(n_patches, 1))
+        tissue[:] = TISSUES.index("dead")
     else:
         lo, hi = _BLEACHED_FRACTION[health]
         k = int(round(rng.uniform(lo, hi) * n_patches))
@@ -376,9 +390,12 @@ def health_rgba(
             k = max(k, n_patches - 2)
             # Remnant tissue of a severely bleached colony is pale.
             rgb = 0.45 * rgb + 0.55 * _BLEACHED
+            tissue[:] = TISSUES.index("pale")
         white = rng.permutation(n_patches)[:k]
         rgb[white] = _BLEACHED * rng.uniform(0.93, 1.0, size=(k, 1))
-    return np.concatenate([np.clip(rgb, 0, 1), np.ones((n_patches, 1))], axis=1)
+        tissue[white] = TISSUES.index("bleached")
+    rgba = np.concatenate([np.clip(rgb, 0, 1), np.ones((n_patches, 1))], axis=1)
+    return rgba, tissue
 
 
 # ------------------------------------------------------------------- colony
@@ -495,10 +512,14 @@ class Colony:
     def rgba(self, health: str | None = None, variant: int = 0) -> np.ndarray:
         """Per-patch RGBA for `health` (default: the colony's own), deterministic in
         (seed, health, variant); the pigment is fixed by the seed."""
+        return self.patches(health, variant)[0]
+
+    def patches(self, health: str | None = None, variant: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """`rgba(health, variant)` and each patch's tissue (`health_patches`)."""
         health = health or self.health
         pigment = int(np.random.default_rng([self.seed, 7]).integers(len(_PIGMENTS)))
         rng = np.random.default_rng([self.seed, HEALTH_STATES.index(health), variant])
-        return health_rgba(health, rng, pigment=pigment)
+        return health_patches(health, rng, pigment=pigment)
 
     # MJCF -------------------------------------------------------------------
     def mjcf_assets(self, prefix: str, collision: bool = False) -> str:

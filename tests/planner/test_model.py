@@ -250,6 +250,28 @@ def test_lean_lora_gives_peft_bits_and_gradients(world):
     assert all(torch.equal(a, b) for a, b in zip(grads0, grads1, strict=True))
 
 
+def test_linear_patch_embedding_is_the_convolution(world):
+    # The loaded base's patch embedding is the matrix product; the Conv3d it replaces
+    # (transformers' forward) gives the same numbers up to float summation order, and the
+    # weight gradient likewise.
+    root, _ = world
+    model, _ = M.load_base(root / "base")
+    embed = model.model.visual.patch_embed
+    pixels = torch.randn(
+        40, embed.proj.weight[0].numel(), generator=torch.Generator().manual_seed(3)
+    )
+    ours = embed(pixels)
+    conv = type(embed).forward(embed, pixels)
+    assert ours.shape == conv.shape == (40, embed.embed_dim)
+    assert torch.allclose(ours, conv, atol=1e-5, rtol=1e-5) and not torch.equal(ours, 0 * ours)
+    grads = []
+    for out in (ours, conv):
+        embed.proj.weight.grad = None
+        (out**2).sum().backward(retain_graph=True)
+        grads.append(embed.proj.weight.grad.clone())
+    assert torch.allclose(*grads, atol=1e-4, rtol=1e-4)
+
+
 def test_constrained_trie_covers_every_plan(world):
     root, _ = world
     _, proc = M.load_base(root / "base")

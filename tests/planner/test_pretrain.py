@@ -45,13 +45,14 @@ def test_corpus_is_deterministic_and_its_own(corpus, tmp_path):
     assert (frame["kind"] == "caption").sum() == CFG["images"]
     assert (frame["kind"] == "text").sum() == CFG["texts"]
     assert frame["doc_id"].str.startswith("pre-").all()  # no CoralVLM record id
-    for image in frame.loc[frame["kind"] == "caption", "image"]:
-        assert (root / image).is_file()
-    # A second, independent build: the same table and the same image bytes.
+    captions = frame[frame["kind"] == "caption"]
+    for image, tissue in zip(captions["image"], captions["tissue_map"], strict=True):
+        assert (root / image).is_file() and (root / tissue).is_file()
+    # A second, independent build: the same table and the same image and map bytes.
     P.write_corpus(CFG, tmp_path)
     assert (tmp_path / "corpus.parquet").read_bytes() == (root / "corpus.parquet").read_bytes()
     images = sorted(p.relative_to(root) for p in root.rglob("*.png"))
-    assert len(images) == CFG["images"]
+    assert len(images) == 2 * CFG["images"]
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*.png")) == images
     for rel in images:
         assert (tmp_path / rel).read_bytes() == (root / rel).read_bytes(), rel

@@ -36,6 +36,7 @@ rule planner_pretrain_data:
     output:
         corpus=f"{L.PRETRAIN_DIR}/corpus.parquet",
         images=directory(f"{L.PRETRAIN_DIR}/images"),
+        tissue=directory(f"{L.PRETRAIN_DIR}/tissue"),
     log:
         "results/logs/planner/pretrain_data.log",
     benchmark:
@@ -58,6 +59,7 @@ rule planner_pretrain:
     input:
         corpus=f"{L.PRETRAIN_DIR}/corpus.parquet",
         images=f"{L.PRETRAIN_DIR}/images",
+        tissue=f"{L.PRETRAIN_DIR}/tissue",
     output:
         directory(L.TINY_BASE_DIR),
     log:

@@ -43,7 +43,7 @@ properties:
       pool_share: {type: number, minimum: 0, maximum: 1, default: 0.2, description: share of scenes set in the pool with a pool target (the rest on the seabed)}
       epochs: {type: integer, minimum: 0, default: 5, description: passes over captions and text (0 keeps the random init)}
       lr: {type: number, exclusiveMinimum: 0, default: 0.002, description: AdamW learning rate (5% warm-up, linear decay to 0)}
-      vision_epochs: {type: integer, minimum: 0, default: 6, description: passes of the vision stage over the augmented renders (scene-attribute heads on the pooled vision output; 0 skips it)}
+      vision_epochs: {type: integer, minimum: 0, default: 15, description: passes of the vision stage over the augmented renders (scene-attribute heads on the pooled vision output and tissue-share heads on every token; 0 skips it)}
       vision_lr: {type: number, exclusiveMinimum: 0, default: 0.002, description: AdamW learning rate of the vision stage (5% warm-up, linear decay to 0)}
       batch_size: {type: integer, minimum: 1, default: 16, description: examples per step (a step is all captions or all text; vision stage too)}
       log_every: {type: integer, minimum: 1, default: 50, description: steps between loss lines in the log}
