@@ -8,7 +8,8 @@ probes fit on the training split: of the pretrained and of the random-init visio
 features under each pooling of `--pools`, and of the raw colour statistics, with the
 paired differences pretrained - random init and pretrained - colour, under two probes:
 `diagnostics.probe_predictions` as `planner_diagnostics` uses it (C chosen by 5-fold
-cross-validation on train, "CV") and the same at a fixed C = 1 ("C=1"); also the
+cross-validation on train, "CV") and the same at a fixed C = 1 ("C=1"), and the CV
+probe's cross-validated accuracy on train itself ("train-CV", 1,432 records); also the
 scene kind, through which alone the image tells the primitive. Never the test split:
 choices made with it must not see test.
 
@@ -30,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -143,7 +145,8 @@ def main() -> None:
     if args.base:  # an existing base folder (e.g. results/planner/base): probe it as is
         base_dir = Path(args.base)
     else:
-        base_dir = Path(args.save or f"/tmp/vision-probe-base-{int(time.time())}")
+        # A fresh folder per run: two runs started in the same second must not share one.
+        base_dir = Path(args.save or tempfile.mkdtemp(prefix="vision-probe-base-"))
         M.build_tiny_base(list(corpus["text"]), sizes, base_dir, train=run)
         print(f"pretraining ({args.stage}) {trained['seconds']:.1f} s", flush=True)
         print(json.dumps(trained["summary"]), flush=True)
@@ -181,6 +184,12 @@ def main() -> None:
     # ceiling from the image).
     for frame in (train, val):
         frame["scene_kind"] = frame["scene"].str.split("-").str[0]
+    # The CV probe's cross-validated accuracy on train (n = the training split, eight times
+    # val's): a less noisy guide between variants than val, and it never sees val.
+    for target in ("health", "primitive", "scene_kind"):
+        for name, (tr, _) in feats.items():
+            score = D.fit_probe(tr, train[target]).best_score_
+            print(f"train-CV {target:10s} {name:20s} {100 * score:5.1f}")
     probes = {
         "C=1": lambda tr, y, te: D.probe_predictions(tr, y, te, c=1.0),
         "CV": D.probe_predictions,

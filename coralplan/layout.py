@@ -31,6 +31,7 @@ TINY_BASE_DIR = f"{PLANNER_DIR}/base"
 PRETRAIN_DIR = f"{PLANNER_DIR}/pretrain"
 ADAPTERS_DIR = f"{PLANNER_DIR}/adapters"
 PLANNER_SCORES = f"{PLANNER_DIR}/scores.parquet"
+PLANNER_PROBES = f"{PLANNER_DIR}/probes.parquet"
 
 # Sim and scoring stages
 SIM_DIR = f"{RESULTS}/sim"

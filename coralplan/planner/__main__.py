@@ -19,7 +19,7 @@ from coralplan.planner.data import (
     shuffled_images,
     training_records,
 )
-from coralplan.planner.diagnostics import write_diagnostics
+from coralplan.planner.diagnostics import write_diagnostics, write_probes
 from coralplan.planner.model import build_tiny_base, setting_uses_image
 from coralplan.planner.predict import parsed_table, run_planner
 from coralplan.planner.pretrain import pretrain_model, write_corpus
@@ -163,14 +163,26 @@ def cmd_table(args) -> None:
     write_planning_table(args.scores, args.stem, args.config)
 
 
-def cmd_diagnostics(args) -> None:
+def cmd_probes(args) -> None:
     _threads(args)
-    write_diagnostics(
-        scores_path=args.scores,
+    write_probes(
         splits_dir=args.splits_dir,
         data_root=args.data_root,
         base_dir=args.base_dir,
         tiny_seed=args.tiny_seed,
+        config=args.config,
+        out=args.out,
+    )
+
+
+def cmd_diagnostics(args) -> None:
+    _threads(args)
+    write_diagnostics(
+        scores_path=args.scores,
+        probes_path=args.probes,
+        splits_dir=args.splits_dir,
+        data_root=args.data_root,
+        base_dir=args.base_dir,
         stem=args.stem,
         config=args.config,
         adapters_dir=args.adapters_dir,
@@ -232,12 +244,16 @@ p = COMMANDS.add("table", cmd_table, "Table I from the scored Parquet", config=T
 p.add_argument("--scores", required=True)
 p.add_argument("--stem", required=True)
 
-p = COMMANDS.add(
-    "diagnostics", cmd_diagnostics, "per-slot accuracy, Exact ceiling, linear probes", config=True
-)
-for name in ("--scores", "--splits-dir", "--data-root", "--base-dir", "--stem"):
+p = COMMANDS.add("probes", cmd_probes, "linear probes of the frozen vision features", config=True)
+for name in ("--splits-dir", "--data-root", "--base-dir", "--out"):
     p.add_argument(name, required=True)
 p.add_argument("--tiny-seed", type=int, help="init seed of a tiny base (random-init probe)")
+
+p = COMMANDS.add(
+    "diagnostics", cmd_diagnostics, "per-slot accuracy, Exact ceiling, the probes", config=True
+)
+for name in ("--scores", "--probes", "--splits-dir", "--data-root", "--base-dir", "--stem"):
+    p.add_argument(name, required=True)
 p.add_argument("--adapters-dir", help="trained adapters (held-out phrasings); none: skipped")
 
 p = COMMANDS.add("counterfactual", cmd_counterfactual, "counterfactual probe table", config=True)

@@ -41,7 +41,7 @@ import yaml
 
 from coralplan import layout, vocab
 from coralplan.data import grammar
-from coralplan.io import read_parquet
+from coralplan.io import read_parquet, write_parquet
 from coralplan.layout import RESOURCES
 from coralplan.planner import model as M
 from coralplan.planner.api import load_planner
@@ -168,14 +168,13 @@ PROBE_C_GRID = tuple(float(c) for c in np.logspace(-3, 1, 9))  # inverse L2 stre
 PROBE_FOLDS = 5
 
 
-def probe_predictions(
-    train_x, train_y, test_x, seed: int = 0, c: float | None = None
-) -> np.ndarray:
-    """A standardised logistic regression fit on train, its predictions on test. Its L2
-    strength is chosen per feature set and target from PROBE_C_GRID by 5-fold
-    cross-validated accuracy on the training split alone (`c` fixes it instead): one fixed
-    C over-fits the primitive's label noise (the image tells the primitive only through
-    the scene kind, 0.6 of the time) the more the more features a set has."""
+def fit_probe(train_x, train_y, seed: int = 0, c: float | None = None):
+    """A standardised logistic regression fit on train. Its L2 strength is chosen per
+    feature set and target from PROBE_C_GRID by 5-fold cross-validated accuracy on the
+    training split alone (`c` fixes it instead): one fixed C over-fits the primitive's
+    label noise (the image tells the primitive only through the scene kind, 0.6 of the
+    time) the more the more features a set has. The search's `best_score_` is that
+    cross-validated accuracy."""
     from sklearn.linear_model import LogisticRegression
     from sklearn.model_selection import GridSearchCV, StratifiedKFold
     from sklearn.pipeline import make_pipeline
@@ -183,10 +182,17 @@ def probe_predictions(
 
     clf = make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000, random_state=seed))
     if c is not None:
-        return clf.set_params(logisticregression__C=c).fit(train_x, train_y).predict(test_x)
+        return clf.set_params(logisticregression__C=c).fit(train_x, train_y)
     grid = {"logisticregression__C": list(PROBE_C_GRID)}
     search = GridSearchCV(clf, grid, cv=StratifiedKFold(PROBE_FOLDS), scoring="accuracy")
-    return search.fit(train_x, train_y).predict(test_x)
+    return search.fit(train_x, train_y)
+
+
+def probe_predictions(
+    train_x, train_y, test_x, seed: int = 0, c: float | None = None
+) -> np.ndarray:
+    """`fit_probe`'s predictions on test."""
+    return fit_probe(train_x, train_y, seed, c).predict(test_x)
 
 
 def probe_accuracy(train_x, train_y, test_x, test_y, seed: int = 0) -> float:
@@ -237,6 +243,7 @@ def linear_probes(
                     "lo": lo,
                     "hi": hi,
                     "majority": majority,
+                    "difference": False,
                 }
             )
         for name in [b for b in bases if b != "random-init"]:  # the base against the rest
@@ -433,13 +440,33 @@ def heldout_table(
     return out
 
 
+PROBE_COLUMNS = ["base", "target", "accuracy", "lo", "hi", "majority", "difference"]
+
+
+def write_probes(
+    *, splits_dir, data_root, base_dir, tiny_seed: int | None, config: dict[str, Any], out
+) -> None:
+    """The linear probes' rows (`linear_probes`) as `out` (Parquet, PROBE_COLUMNS). A job of
+    its own: the probes read only the base and the data, so they run beside the adapters'
+    training instead of at the end of the run."""
+    device, dtype = M.resolve_compute(config["planner"].get("compute"))
+    base, processor = M.load_base(base_dir, dtype=dtype, device=device)
+    bases = {"pretrained" if tiny_seed is not None else "given": base}
+    if tiny_seed is not None:
+        bases = {"random-init": M.random_init_like(base_dir, tiny_seed).to(device), **bases}
+    train = scorable(read_split(layout.split_file("train", splits_dir)))
+    test = scorable(read_split(layout.split_file("test", splits_dir)))
+    rows = linear_probes(bases, processor, train, test, data_root)
+    write_parquet(out, pd.DataFrame(rows, columns=PROBE_COLUMNS), metadata=provenance(config))
+
+
 def write_diagnostics(
     *,
     scores_path,
+    probes_path,
     splits_dir,
     data_root,
     base_dir,
-    tiny_seed: int | None,
     stem,
     config: dict[str, Any],
     adapters_dir=None,
@@ -452,16 +479,10 @@ def write_diagnostics(
         name: {s: exact_ceiling(refs[s], cues, known) for s in splits}
         for name, cues, known in CEILINGS
     }
-    device, dtype = M.resolve_compute(cfg.get("compute"))
-    base, processor = M.load_base(base_dir, dtype=dtype, device=device)
-    bases = {"pretrained" if tiny_seed is not None else "given": base}
-    if tiny_seed is not None:
-        bases = {"random-init": M.random_init_like(base_dir, tiny_seed).to(device), **bases}
-    train = scorable(read_split(layout.split_file("train", splits_dir)))
-    test = scorable(read_split(layout.split_file("test", splits_dir)))
-    probes = linear_probes(bases, processor, train, test, data_root)
+    probes = read_parquet(probes_path).to_dict("records")
     heldout = None
     if adapters_dir is not None:
+        test = scorable(read_split(layout.split_file("test", splits_dir)))
         heldout = heldout_table(
             heldout_pairs(test),
             data_root,
@@ -475,4 +496,11 @@ def write_diagnostics(
     write_table(stem, table, provenance(config))
 
 
-__all__ = ["exact_ceiling", "heldout_pairs", "linear_probes", "slot_ceilings", "write_diagnostics"]
+__all__ = [
+    "exact_ceiling",
+    "heldout_pairs",
+    "linear_probes",
+    "slot_ceilings",
+    "write_diagnostics",
+    "write_probes",
+]

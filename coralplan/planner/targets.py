@@ -110,6 +110,7 @@ JOB_KEYS = {
     "score": ("eval_splits", "settings", "seeds", "shuffle_seeds"),
     "table": ("eval_splits", "seeds"),
     "counterfactual": (),
+    "probes": ("compute",),
     "diagnostics": ("eval_splits", "compute", "seeds", "settings", "constrained", "inference"),
 }
 

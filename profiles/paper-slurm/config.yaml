@@ -35,8 +35,8 @@ default-resources:
 # planner.resources in config/paper.yaml), inference (planner_predict_full,
 # planner_predict; 4 h, 32 GB) and the two batched planning passes, over the
 # simulation suite (sim_plans) and over the 36 hardware pairs (hardware_plans),
-# and the diagnostics, whose linear probes run the base's vision tower over
-# the splits (planner_diagnostics).
+# the linear probes, which run the base's vision tower over the splits
+# (planner_probes), and the diagnostics' held-out phrasings (planner_diagnostics).
 # Episode, twin and merge jobs only read the plans: CPU, as declared.
 # Qwen2.5-VL-7B has about 8 B parameters, ~17 GB of weights in bf16; LoRA training at batch 8 adds
 # activations on top (not measured here: a 40 GB card may need a smaller
@@ -60,6 +60,11 @@ set-resources:
     runtime: 240
     # slurm_partition: "<gpu partition>"   # SITE
   hardware_plans:
+    gres: "gpu:1"
+    mem_mb: 32000
+    runtime: 120
+    # slurm_partition: "<gpu partition>"   # SITE
+  planner_probes:
     gres: "gpu:1"
     mem_mb: 32000
     runtime: 120

@@ -216,6 +216,7 @@ BENCHMARKED = {
     "planner_train",
     "planner_predict_full",
     "planner_predict",
+    "planner_probes",
     "planner_diagnostics",
     "sim_frames",
     "sim_plans",

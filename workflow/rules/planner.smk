@@ -16,7 +16,7 @@ P_ADAPTER = L.adapter_dir("{lora_setting}", "{seed}")
 # Tables and probes get the planner keys they read (planner.targets.job_config).
 P_JOB = {
     job: json.dumps(PT.job_config(config, job), sort_keys=True)
-    for job in ("score", "table", "counterfactual", "diagnostics")
+    for job in ("score", "table", "counterfactual", "probes", "diagnostics")
 }
 
 
@@ -309,9 +309,42 @@ rule planner_counterfactual_table:
         " --stem {params.stem:q} > {log:q} 2>&1"
 
 
+rule planner_probes:
+    input:
+        base=P_BASE,
+        splits=[L.split_file("train"), L.split_file("test")],
+    output:
+        L.PLANNER_PROBES,
+    log:
+        "results/logs/planner/probes.log",
+    benchmark:
+        "results/benchmarks/planner/probes.tsv"
+    conda:
+        "../envs/coralplan.yaml"
+    threads: P_THREADS
+    resources:
+        mem_mb=P_CFG["resources"]["predict_mem_mb"],
+        runtime=15,
+    params:
+        splits_dir=lambda wc: L.SPLITS_DIR,
+        data_root=lambda wc: PT.data_root(config),
+        tiny_seed=(
+            ["--tiny-seed", str(P_CFG["tiny"]["seed"])]
+            if P_CFG["base"] == "tiny"
+            else []
+        ),
+        cfg=P_JOB["probes"],
+    shell:
+        "python -m coralplan.planner --threads {threads} probes"
+        " --splits-dir {params.splits_dir:q} --data-root {params.data_root:q}"
+        " --base-dir {input.base:q} {params.tiny_seed:q} --out {output:q}"
+        " --config-json {params.cfg:q} > {log:q} 2>&1"
+
+
 rule planner_diagnostics:
     input:
         scores=L.PLANNER_SCORES,
+        probes=L.PLANNER_PROBES,
         base=P_BASE,
         splits=sorted({L.split_file(s) for s in ["train", "test", *P_SPLITS]}),
         adapters=PT.heldout_adapter_files(config),
@@ -331,16 +364,12 @@ rule planner_diagnostics:
         stem=lambda wc, output: os.path.splitext(output[0])[0],
         splits_dir=lambda wc: L.SPLITS_DIR,
         data_root=lambda wc: PT.data_root(config),
-        tiny_seed=(
-            ["--tiny-seed", str(P_CFG["tiny"]["seed"])]
-            if P_CFG["base"] == "tiny"
-            else []
-        ),
         cfg=P_JOB["diagnostics"],
         adapters_dir=lambda wc: L.ADAPTERS_DIR,
     shell:
         "python -m coralplan.planner --threads {threads} diagnostics --scores {input.scores:q}"
+        " --probes {input.probes:q}"
         " --splits-dir {params.splits_dir:q} --data-root {params.data_root:q}"
-        " --base-dir {input.base:q} {params.tiny_seed:q} --stem {params.stem:q}"
+        " --base-dir {input.base:q} --stem {params.stem:q}"
         " --adapters-dir {params.adapters_dir:q}"
         " --config-json {params.cfg:q} > {log:q} 2>&1"
