@@ -23,8 +23,11 @@ plus the interface text (prompt template and plan serialisation, `model.tokenize
 Objectives, in order:
 vision    linear heads on the mean-pooled vision output predict the renderer's own
           scene attributes (`ATTRIBUTES`: health, growth form, scene kind,
-          background, viewpoint and range bins, lesion) of augmented renders (crop,
-          flip, colour, water veil, noise): a direct image signal. Captioning alone
+          background, viewpoint and range bins, lesion), and one on every merged
+          token its shares of the renderer's tissue classes (`TISSUE_CLASSES`, from a
+          segmentation render: where the bleached and dead patches are), of
+          augmented renders (crop, flip, colour, water veil, noise): a direct image
+          signal. Captioning alone
           gives the vision tower almost none (a template of which few words depend
           on the image, through a language model trained at the same time);
 caption   image + a fixed question -> caption (loss on the caption), with the
