@@ -181,9 +181,10 @@ def tissue_map(world: World, scene, ids: np.ndarray, main: str) -> np.ndarray:
     """(H, W) uint8 index into TISSUE_CLASSES of what each pixel shows, from the geom ids
     of `World.render(..., segment=True)`; `main` is the scene's own colony's slot."""
     table = np.zeros(world.model.ngeom + 1, np.uint8)  # geom id + 1 -> class; -1: none
-    colonies = {p.key: p.tissue for p in scene.placements if p.tissue is not None}
     if scene.region == "pool":
         colonies = {key: col.patches()[1] for key, col in POOL_TARGETS.items()}
+    else:
+        colonies = {p.key: p.tissue for p in scene.placements if p.tissue is not None}
     for key, tissue in colonies.items():
         offset = 1 if key == main else 1 + len(TISSUES)
         table[world.slots[key].geoms + 1] = offset + np.asarray(tissue, np.uint8)
@@ -540,7 +541,9 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
     torch.manual_seed(int(cfg["seed"]))
     heads = attribute_heads(model)
     vision_summary = vision_stage(model, processor, images, tissue_maps, labels, heads, cfg)
-    token_px = token_pixels(model)
+    # Tissue shares of every unaugmented render, computed once like the pixel patches.
+    shares = token_shares(tissue_maps, token_pixels(model))
+    shares = shares.reshape(len(tissue_maps), -1, shares.shape[1])
     # Pixel patches of every image, computed once (the processor is deterministic).
     pixels, grids = [], []
     for first in range(0, len(images), 64):
@@ -588,8 +591,8 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
                     "image": BaseModelOutputWithPooling(pooler_output=tokens)
                 }
                 loss = model(**inputs).loss
-                shares = token_shares([tissue_maps[i] for i in idx], token_px)
-                loss = loss + attribute_loss(heads, tokens, labels, idx, shares)
+                batch_shares = shares[idx].reshape(-1, shares.shape[2])
+                loss = loss + attribute_loss(heads, tokens, labels, idx, batch_shares)
             else:
                 inputs = processor.collate([txt_examples[i] for i in idx], with_labels=True)
                 loss = model(**inputs).loss
