@@ -22,7 +22,9 @@ linear probe        logistic regression (scikit-learn, fixed seed, L2 strength c
                     (tiny base) the random initialisation it started from, and on 54 raw
                     colour statistics of the same images (the baseline a vision tower
                     must beat); 95 % percentile bootstrap intervals over test records,
-                    and paired differences between the feature sets;
+                    and paired differences between the feature sets; for the primitive
+                    also the rule that knows each record's true scene kind (the most
+                    any image feature can tell it in a generated release);
 held-out phrasings  primitive accuracy of the full and instruction-only adapters (mean
                     over seeds) on operator phrasings of resources/planner/
                     heldout_phrasings.yaml, never used for any choice, each paired with
@@ -55,6 +57,7 @@ from coralplan.tables import Table, fmt_num, write_table
 
 PROBE_TARGETS = ("health", "primitive")
 COLOUR_BASELINE = "raw colour statistics"
+SCENE_KIND_RULE = "true scene kind"
 BOOTSTRAP = 2000  # resamples of the test records for the probes' 95 % intervals
 HELDOUT_PATH = RESOURCES / "planner" / "heldout_phrasings.yaml"
 HELDOUT_IMAGES = 3  # test images paired with each held-out phrasing
@@ -168,6 +171,19 @@ PROBE_C_GRID = tuple(float(c) for c in np.logspace(-3, 1, 9))  # inverse L2 stre
 PROBE_FOLDS = 5
 
 
+def scene_kind_rule(train: pd.DataFrame, test: pd.DataFrame) -> np.ndarray | None:
+    """The primitive of each test record predicted from its true scene kind alone: the
+    training split's most frequent primitive of that kind (its most frequent overall for
+    a kind train lacks). A generated image tells the primitive only through the scene
+    kind (`generator.SCENE_GIVEN_PRIMITIVE`), so this is the most a probe of any image
+    features can reach there. None without a `scene` column (a real release)."""
+    if "scene" not in train or "scene" not in test:
+        return None
+    train_kind, test_kind = (f["scene"].str.split("-").str[0] for f in (train, test))
+    rule = train["primitive"].groupby(train_kind).agg(lambda s: s.mode().iloc[0])
+    return test_kind.map(rule).fillna(train["primitive"].mode().iloc[0]).to_numpy()
+
+
 def fit_probe(train_x, train_y, seed: int = 0, c: float | None = None):
     """A standardised logistic regression fit on train. Its L2 strength is chosen per
     feature set and target from PROBE_C_GRID by 5-fold cross-validated accuracy on the
@@ -218,7 +234,8 @@ def linear_probes(
 ) -> list[dict[str, Any]]:
     """Per feature set (each base's frozen vision features, raw colour statistics) and
     target: accuracy on test with its bootstrap interval, and each base's paired
-    difference to every other feature set."""
+    difference to every other feature set; for the primitive also `scene_kind_rule` and
+    its difference to colour (how much room the image leaves a probe over colour)."""
     train_images, test_images = load_images(train, data_root), load_images(test, data_root)
     features = {
         name: tuple(vision_features(model, processor, x) for x in (train_images, test_images))
@@ -233,6 +250,9 @@ def linear_probes(
             for name, (tr, te) in features.items()
         }
         majority = float((truth == train[target].mode().iloc[0]).mean())
+        ceiling = scene_kind_rule(train, test) if target == "primitive" else None
+        if ceiling is not None:
+            correct[SCENE_KIND_RULE] = ceiling == truth
         for name, hits in correct.items():
             acc, lo, hi = bootstrap_interval(hits)
             rows.append(
@@ -246,10 +266,12 @@ def linear_probes(
                     "difference": False,
                 }
             )
-        for name in [b for b in bases if b != "random-init"]:  # the base against the rest
-            for other in correct:
-                if other == name:
-                    continue
+        pairs = [  # the base against the rest; the ceiling's headroom over colour
+            *((name, other) for name in bases if name != "random-init" for other in correct),
+            *([(SCENE_KIND_RULE, COLOUR_BASELINE)] if ceiling is not None else []),
+        ]
+        for name, other in pairs:
+            if other != name:
                 d, lo, hi = bootstrap_interval(correct[name], correct[other])
                 rows.append(
                     {
@@ -381,7 +403,8 @@ def diagnostics_table(
         got = {p["target"]: p for p in probes if p["base"] == name}
         if name == "majority answer":
             got = {p["target"]: {"accuracy": p["majority"]} for p in probes}
-        label = name if name in ("majority answer", COLOUR_BASELINE) else f"{name} base"
+        plain = ("majority answer", COLOUR_BASELINE, SCENE_KIND_RULE)
+        label = name if name in plain else f"{name} base"
         prim, health = _with_interval(got.get("primitive")), _with_interval(got.get("health"))
         table.add("probe", label, "Synth", prim, "", "", "", "", health)
     for name in dict.fromkeys(p["base"] for p in probes if p.get("difference")):
@@ -410,7 +433,10 @@ def diagnostics_table(
         "a 4x4 grid of mean colours) for the primitive and for health, with the 95 % "
         f"percentile bootstrap interval over test records ({BOOTSTRAP} resamples); "
         "'a - b' rows: paired difference of accuracies (points); 'majority answer' always "
-        "answers the training split's most frequent value.",
+        "answers the training split's most frequent value; 'true scene kind' answers the "
+        "training split's most frequent primitive of the record's true scene kind, the "
+        "most a probe of any image features can reach on a generated release (its images "
+        "tell the primitive only through the scene kind).",
         "Held-out rows: resources/planner/heldout_phrasings.yaml, each phrasing with "
         f"{HELDOUT_IMAGES} test-split images of its primitive; never used for any choice.",
     ]

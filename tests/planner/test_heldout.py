@@ -77,3 +77,21 @@ def test_table_shows_intervals_differences_and_heldout():
     assert any("50.0 [40.0, 60.0]" in r for r in flat)
     assert any("pretrained - random-init" in r and "10.0 [2.0, 18.0]" in r for r in flat)
     assert any("held-out" in r and "25.0" in r for r in flat)
+
+
+def test_scene_kind_rule_reads_the_primitive_from_the_true_scene_kind_only():
+    train = pd.DataFrame(
+        {
+            "scene": [
+                "lone_colony-sand",
+                "lone_colony-reef",
+                "lone_colony-sand",
+                "close_patch-reef",
+            ],
+            "primitive": ["orbit", "orbit", "survey", "patch"],
+        }
+    )
+    test = pd.DataFrame({"scene": ["lone_colony-reef", "close_patch-sand", "table_above-sand"]})
+    # table_above is not in train: the training split's most frequent primitive.
+    assert D.scene_kind_rule(train, test).tolist() == ["orbit", "patch", "orbit"]
+    assert D.scene_kind_rule(train.drop(columns="scene"), test) is None
