@@ -369,7 +369,8 @@ def diagnostics_table(
             f"conventions, slip {grammar.SLOT_SLIP}; with cues: the instruction's priority "
             "and purpose cues read when present; convention known: the record's own "
             "convention's mode); linear probes (%, 95 % bootstrap interval) of the frozen "
-            "vision features and of raw colour statistics, fit on train, scored on the "
+            "vision features and of raw colour statistics (and, for the primitive, the true "
+            "scene kind's rule), fit on train, scored on the "
             "synthetic test split; primitive accuracy (%) on held-out operator phrasings."
         ),
         columns=[
