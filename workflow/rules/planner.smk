@@ -9,6 +9,7 @@ P_DIR = L.PLANNER_DIR
 P_BASE = PT.base_dir(config)
 P_SPLITS = P_CFG["eval_splits"]
 P_CF_SPLIT = P_CFG["counterfactual"]["split"]
+P_CF_SEED = P_CFG["counterfactual"]["seed"]
 P_SPLIT_FILES = sorted({L.split_file(s) for s in [*P_SPLITS, P_CF_SPLIT]})
 P_INFER = json.dumps(PT.inference_options(config), sort_keys=True)
 # One adapter's folder (wildcards lora_setting, seed).
@@ -164,13 +165,14 @@ rule planner_predict_full:
         data_root=lambda wc: PT.data_root(config),
         splits=list(P_SPLITS),
         shuffles=[str(s) for s in P_CFG["shuffle_seeds"]],
-        cf=P_CFG["counterfactual"],
+        cf_split=P_CF_SPLIT,
+        cf_seed=P_CF_SEED,
     shell:
         "python -m coralplan.planner --threads {threads} predict --base-dir {input.base:q}"
         " --adapters-dir {params.adapters_dir:q} --setting full --seed {wildcards.seed:q}"
         " --splits-dir {params.splits_dir:q} --data-root {params.data_root:q} --splits {params.splits:q}"
-        " --shuffle-seeds {params.shuffles:q} --counterfactual-split {params.cf[split]:q}"
-        " --counterfactual-seed {params.cf[seed]:q} --infer-json {params.infer:q}"
+        " --shuffle-seeds {params.shuffles:q} --counterfactual-split {params.cf_split:q}"
+        " --counterfactual-seed {params.cf_seed:q} --infer-json {params.infer:q}"
         " --out-root {params.out_root:q} > {log:q} 2>&1"
 
 
@@ -204,14 +206,15 @@ rule planner_predict:
         infer=P_INFER,
         data_root=lambda wc: PT.data_root(config),
         splits=list(P_SPLITS),
-        cf=P_CFG["counterfactual"],
+        cf_split=P_CF_SPLIT,
+        cf_seed=P_CF_SEED,
     shell:
         "python -m coralplan.planner --threads {threads} predict --base-dir {input.base:q}"
         " --adapters-dir {params.adapters_dir:q} --setting {wildcards.lora_setting:q}"
         " --seed {wildcards.seed:q} --splits-dir {params.splits_dir:q}"
         " --data-root {params.data_root:q} --splits {params.splits:q}"
-        " --counterfactual-split {params.cf[split]:q}"
-        " --counterfactual-seed {params.cf[seed]:q} --infer-json {params.infer:q}"
+        " --counterfactual-split {params.cf_split:q}"
+        " --counterfactual-seed {params.cf_seed:q} --infer-json {params.infer:q}"
         " --out-root {params.out_root:q} > {log:q} 2>&1"
 
 
