@@ -259,6 +259,9 @@ planner:
     pool_share: 0.2
     vision_epochs: 15
     vision_lr: 0.002
+    # Health, the plan slot read from the image alone, weighs 6 of the vision stage's
+    # loss terms (the others 1); chosen on train-CV over 1, 3, 6 and 12 (config/README.md).
+    attribute_weights: {health: 6}
     epochs: 5
     lr: 0.002
     batch_size: 16

@@ -454,9 +454,26 @@ def attribute_heads(model):
     return torch.nn.ModuleDict({name: torch.nn.Linear(hidden, k) for name, k in sizes.items()})
 
 
-def attribute_loss(heads, tokens, labels: dict, idx, shares: np.ndarray):
-    """Mean of the image-level cross-entropies (one per attribute, on the mean-pooled
-    tokens) and the tokens' cross-entropy against their tissue shares."""
+def attribute_weights(cfg: dict) -> dict[str, float]:
+    """Weight of each attribute loss (ATTRIBUTES, then "tissue"): `attribute_weights` of the
+    config, 1 for an attribute it does not name."""
+    given = dict(cfg.get("attribute_weights") or {})
+    names = [*ATTRIBUTES, "tissue"]
+    bad = sorted(set(given) - set(names))
+    if bad:
+        raise ValueError(
+            f"planner.pretrain.attribute_weights: unknown attribute(s) {bad}; expected {names}"
+        )
+    weights = {name: float(given.get(name, 1.0)) for name in names}
+    if min(weights.values()) < 0 or sum(weights.values()) <= 0:
+        raise ValueError(f"planner.pretrain.attribute_weights: {given} must be >= 0, not all 0")
+    return weights
+
+
+def attribute_loss(heads, tokens, labels: dict, idx, shares: np.ndarray, weights: dict):
+    """Weighted mean (`attribute_weights`) of the image-level cross-entropies (one per
+    attribute, on the mean-pooled tokens) and the tokens' cross-entropy against their
+    tissue shares."""
     import torch
 
     pooled = mean_pool(tokens)
@@ -466,7 +483,8 @@ def attribute_loss(heads, tokens, labels: dict, idx, shares: np.ndarray):
     ]
     logp = torch.log_softmax(heads["tissue"](torch.cat(list(tokens))), dim=-1)
     losses.append(-(torch.as_tensor(shares) * logp).sum(dim=-1).mean())
-    return torch.stack(losses).mean()
+    w = torch.tensor([weights[name] for name in (*ATTRIBUTES, "tissue")])
+    return (torch.stack(losses) * w).sum() / w.sum()
 
 
 def vision_stage(model, processor, images, tissue_maps, labels, heads, cfg: dict) -> dict:
@@ -484,6 +502,7 @@ def vision_stage(model, processor, images, tissue_maps, labels, heads, cfg: dict
     optim = torch.optim.AdamW(params, lr=float(cfg["vision_lr"]), weight_decay=0.0)
     sched = _schedule(optim, total)
     token_px = token_pixels(model)
+    weights = attribute_weights(cfg)
     noise = noise_bank(rng, images[0].shape[0])
     model.train()
     losses, t0, step = [], time.perf_counter(), 0
@@ -495,7 +514,7 @@ def vision_stage(model, processor, images, tissue_maps, labels, heads, cfg: dict
             vis = processor.pixels([image for image, _ in pairs])
             tokens = vision_tokens(model, vis["pixel_values"], vis["image_grid_thw"])
             shares = token_shares([tissue for _, tissue in pairs], token_px)
-            loss = attribute_loss(heads, tokens, labels, idx, shares)
+            loss = attribute_loss(heads, tokens, labels, idx, shares, weights)
             losses.append(apply_gradients(optim, sched, loss))
             step += 1
             if step % int(cfg["log_every"]) == 0 or step == total:
@@ -532,6 +551,7 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
     import torch  # here, not at module top: it takes seconds and every planner command imports us
     from transformers.modeling_outputs import BaseModelOutputWithPooling
 
+    weights = attribute_weights(cfg)  # a bad key fails here, before any image is read
     captions = corpus[corpus["kind"] == "caption"].reset_index(drop=True)
     texts = corpus[corpus["kind"] == "text"].reset_index(drop=True)
     prompt = caption_prompt(processor.tokenizer)
@@ -592,7 +612,7 @@ def pretrain_model(model, processor, corpus: pd.DataFrame, root: str | Path, cfg
                 }
                 loss = model(**inputs).loss
                 batch_shares = shares[idx].reshape(-1, shares.shape[2])
-                loss = loss + attribute_loss(heads, tokens, labels, idx, batch_shares)
+                loss = loss + attribute_loss(heads, tokens, labels, idx, batch_shares, weights)
             else:
                 inputs = processor.collate([txt_examples[i] for i in idx], with_labels=True)
                 loss = model(**inputs).loss

@@ -14,6 +14,7 @@ PRETRAIN_TRAIN_KEYS = (
     "seed",
     "vision_epochs",
     "vision_lr",
+    "attribute_weights",
     "epochs",
     "lr",
     "batch_size",

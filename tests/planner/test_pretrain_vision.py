@@ -102,6 +102,50 @@ def test_token_shares_follow_the_merged_token_order():
     assert shares[6 + 4, 3] == 1 and shares[:, 3].sum() == 1
 
 
+def test_attribute_weights_default_to_one_and_name_a_bad_key():
+    weights = P.attribute_weights({"attribute_weights": {"health": 6}})
+    assert list(weights) == [*P.ATTRIBUTES, "tissue"]
+    assert weights["health"] == 6 and {v for k, v in weights.items() if k != "health"} == {1}
+    assert P.attribute_weights({}) == dict.fromkeys(weights, 1.0)
+    with pytest.raises(ValueError, match="attribute_weights.*'colour'"):
+        P.attribute_weights({"attribute_weights": {"colour": 2}})
+    with pytest.raises(ValueError, match="not all 0"):
+        P.attribute_weights({"attribute_weights": dict.fromkeys(weights, 0)})
+
+
+def test_attribute_loss_is_the_weighted_mean_of_its_terms():
+    # Each term alone (all other weights 0) is that attribute's cross-entropy; with
+    # weights, the loss is their weighted mean.
+    torch.manual_seed(0)
+    heads = torch.nn.ModuleDict(
+        {name: torch.nn.Linear(8, len(c)) for name, c in P.ATTRIBUTES.items()}
+        | {"tissue": torch.nn.Linear(8, len(P.TISSUE_CLASSES))}
+    )
+    tokens = [torch.randn(4, 8) for _ in range(3)]
+    labels = {name: np.arange(3) % len(c) for name, c in P.ATTRIBUTES.items()}
+    shares = np.full((12, len(P.TISSUE_CLASSES)), 1 / len(P.TISSUE_CLASSES), np.float32)
+    idx = np.arange(3)
+    names = [*P.ATTRIBUTES, "tissue"]
+    alone = {
+        name: float(
+            P.attribute_loss(
+                heads, tokens, labels, idx, shares, {**dict.fromkeys(names, 0.0), name: 1.0}
+            )
+        )
+        for name in names
+    }
+    pooled = torch.stack([t.mean(0) for t in tokens])
+    health = torch.nn.functional.cross_entropy(
+        heads["health"](pooled), torch.as_tensor(labels["health"])
+    )
+    assert alone["health"] == pytest.approx(float(health))
+    weights = {**dict.fromkeys(names, 1.0), "health": 6.0}
+    expected = sum(weights[n] * alone[n] for n in names) / sum(weights.values())
+    got = float(P.attribute_loss(heads, tokens, labels, idx, shares, weights))
+    assert got == pytest.approx(expected, rel=1e-6)
+    assert got != pytest.approx(float(np.mean(list(alone.values()))), rel=1e-3)
+
+
 def test_pixel_patches_of_a_token_are_its_square():
     # The processor's patch rows, four to a merged token, come from the token's square in
     # row-major order (what token_shares assumes).

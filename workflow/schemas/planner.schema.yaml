@@ -45,6 +45,22 @@ properties:
       lr: {type: number, exclusiveMinimum: 0, default: 0.002, description: AdamW learning rate (5% warm-up, linear decay to 0)}
       vision_epochs: {type: integer, minimum: 0, default: 15, description: passes of the vision stage over the augmented renders (scene-attribute heads on the pooled vision output and tissue-share heads on every token; 0 skips it)}
       vision_lr: {type: number, exclusiveMinimum: 0, default: 0.002, description: AdamW learning rate of the vision stage (5% warm-up, linear decay to 0)}
+      attribute_weights:
+        description: >-
+          weight of each loss term of the vision stage (and of the caption batches, which
+          keep it) in their weighted mean; a term not named weighs 1
+        type: object
+        additionalProperties: false
+        default: {health: 6}
+        properties:
+          health: {type: number, minimum: 0}
+          growth_form: {type: number, minimum: 0}
+          scene_kind: {type: number, minimum: 0}
+          background: {type: number, minimum: 0}
+          viewpoint: {type: number, minimum: 0}
+          range: {type: number, minimum: 0}
+          lesion: {type: number, minimum: 0}
+          tissue: {type: number, minimum: 0}
       batch_size: {type: integer, minimum: 1, default: 16, description: examples per step (a step is all captions or all text; vision stage too)}
       log_every: {type: integer, minimum: 1, default: 50, description: steps between loss lines in the log}
       threads: {type: integer, minimum: 1, default: 2, description: torch threads of the pretraining job; the base's bytes are reproducible only for the same value}
