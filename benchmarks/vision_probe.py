@@ -105,6 +105,7 @@ def main() -> None:
     import torch
 
     pin_threads(int(cfg["threads"]))
+    from coralplan.data.grammar import scene_kind
     from coralplan.io import read_parquet
     from coralplan.planner import diagnostics as D
     from coralplan.planner import model as M
@@ -183,7 +184,7 @@ def main() -> None:
     # says about the primitive (a probe on the true scene kind reaches the primitive's
     # ceiling from the image).
     for frame in (train, val):
-        frame["scene_kind"] = frame["scene"].str.split("-").str[0]
+        frame["scene_kind"] = frame["scene"].map(scene_kind)
     # The CV probe's cross-validated accuracy on train (n = the training split, eight times
     # val's): a less noisy guide between variants than val, and it never sees val.
     for target in ("health", "primitive", "scene_kind"):

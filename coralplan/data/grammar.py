@@ -208,6 +208,21 @@ def range_bin(distance_m: float) -> str:
     return "far" if distance_m > FAR_ABOVE_M else "mid"
 
 
+def scene_name(kind: str, background: str) -> str:
+    """The `scene` column's value: "<kind>-<background>" (kinds and backgrounds hold no "-")."""
+    return f"{kind}-{background}"
+
+
+def scene_kind(scene: str) -> str:
+    """The kind of a `scene` value (`scene_name`)."""
+    return scene.split("-", 1)[0]
+
+
+def scene_background(scene: str) -> str:
+    """The background of a `scene` value (`scene_name`)."""
+    return scene.split("-", 1)[1]
+
+
 def visible_state(
     kind: str, elevation_deg: float, distance_m: float, growth_form: str, health: str
 ) -> dict[str, str | bool]:

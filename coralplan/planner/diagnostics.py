@@ -116,7 +116,7 @@ def slot_ceilings(
 
 def record_state(row) -> dict:
     """The visible state of one record from its generator columns."""
-    kind = str(row["scene"]).split("-")[0]
+    kind = grammar.scene_kind(str(row["scene"]))
     return {
         "kind": kind,
         "viewpoint": row["viewpoint"],
@@ -176,10 +176,11 @@ def scene_kind_rule(train: pd.DataFrame, test: pd.DataFrame) -> np.ndarray | Non
     training split's most frequent primitive of that kind (its most frequent overall for
     a kind train lacks). A generated image tells the primitive only through the scene
     kind (`generator.SCENE_GIVEN_PRIMITIVE`), so this is the most a probe of any image
-    features can reach there. None without a `scene` column (a real release)."""
-    if "scene" not in train or "scene" not in test:
+    features can reach there. None where a split has no scene for some record (a real
+    release: its `scene` column is null)."""
+    if any("scene" not in f or f["scene"].isna().any() for f in (train, test)):
         return None
-    train_kind, test_kind = (f["scene"].str.split("-").str[0] for f in (train, test))
+    train_kind, test_kind = (f["scene"].map(grammar.scene_kind) for f in (train, test))
     rule = train["primitive"].groupby(train_kind).agg(lambda s: s.mode().iloc[0])
     return test_kind.map(rule).fillna(train["primitive"].mode().iloc[0]).to_numpy()
 

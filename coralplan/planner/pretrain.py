@@ -50,7 +50,15 @@ import yaml
 
 from coralplan import vocab
 from coralplan.data.generator import SCENE_KINDS, sample_scene, write_png
-from coralplan.data.grammar import draw, pick, range_bin, viewpoint_bin
+from coralplan.data.grammar import (
+    draw,
+    pick,
+    range_bin,
+    scene_background,
+    scene_kind,
+    scene_name,
+    viewpoint_bin,
+)
 from coralplan.data.render import World
 from coralplan.io import remove_folder_partials, write_parquet
 from coralplan.layout import RESOURCES
@@ -229,7 +237,7 @@ def render_images(cfg: dict[str, Any], out_dir: str | Path) -> pd.DataFrame:
                     "text": text,
                     "health": rec["health"],
                     "growth_form": form,
-                    "scene": f"{rec['kind']}-{background}",
+                    "scene": scene_name(rec["kind"], background),
                     "viewpoint": viewpoint_bin(scene.elevation),
                     "range": range_bin(scene.distance),
                 }
@@ -329,8 +337,8 @@ def scene_attributes(captions: pd.DataFrame) -> dict[str, np.ndarray]:
     """Class index of every caption image for each attribute the renderer knows (what the
     caption says): health, growth form, scene kind, background, viewpoint and range bins,
     and whether a lesion sentence was written (close view of a bleached or dead colony)."""
-    kind = captions["scene"].str.split("-").str[0]
-    background = captions["scene"].str.split("-").str[1]
+    kind = captions["scene"].map(scene_kind)
+    background = captions["scene"].map(scene_background)
     lesion = (kind == "close_patch") & captions["health"].isin(
         list(load_lexicon()["caption"]["lesion"])
     )

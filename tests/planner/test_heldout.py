@@ -95,3 +95,6 @@ def test_scene_kind_rule_reads_the_primitive_from_the_true_scene_kind_only():
     # table_above is not in train: the training split's most frequent primitive.
     assert D.scene_kind_rule(train, test).tolist() == ["orbit", "patch", "orbit"]
     assert D.scene_kind_rule(train.drop(columns="scene"), test) is None
+    # A release's records carry no scene (records.normalise_columns writes nulls).
+    assert D.scene_kind_rule(train.assign(scene=None), test) is None
+    assert D.scene_kind_rule(train, test.assign(scene=[None, "close_patch-sand", None])) is None
