@@ -104,6 +104,8 @@ TISSUE_CLASSES = [
     *(f"main_{t}" for t in TISSUES),
     *(f"other_{t}" for t in TISSUES),
 ]
+# The vision stage's loss terms, in the order they are weighted (`attribute_weights`).
+LOSS_TERMS = (*ATTRIBUTES, "tissue")
 
 
 @functools.cache
@@ -463,16 +465,16 @@ def attribute_heads(model):
 
 
 def attribute_weights(cfg: dict) -> dict[str, float]:
-    """Weight of each attribute loss (ATTRIBUTES, then "tissue"): `attribute_weights` of the
-    config, 1 for an attribute it does not name."""
+    """Weight of each of the LOSS_TERMS: `attribute_weights` of the config, 1 for a term
+    it does not name."""
     given = dict(cfg.get("attribute_weights") or {})
-    names = [*ATTRIBUTES, "tissue"]
-    bad = sorted(set(given) - set(names))
+    bad = sorted(set(given) - set(LOSS_TERMS))
     if bad:
         raise ValueError(
-            f"planner.pretrain.attribute_weights: unknown attribute(s) {bad}; expected {names}"
+            f"planner.pretrain.attribute_weights: unknown attribute(s) {bad};"
+            f" expected {list(LOSS_TERMS)}"
         )
-    weights = {name: float(given.get(name, 1.0)) for name in names}
+    weights = {name: float(given.get(name, 1.0)) for name in LOSS_TERMS}
     if min(weights.values()) < 0 or sum(weights.values()) <= 0:
         raise ValueError(f"planner.pretrain.attribute_weights: {given} must be >= 0, not all 0")
     return weights
@@ -491,7 +493,7 @@ def attribute_loss(heads, tokens, labels: dict, idx, shares: np.ndarray, weights
     ]
     logp = torch.log_softmax(heads["tissue"](torch.cat(list(tokens))), dim=-1)
     losses.append(-(torch.as_tensor(shares) * logp).sum(dim=-1).mean())
-    w = torch.tensor([weights[name] for name in (*ATTRIBUTES, "tissue")])
+    w = torch.tensor([weights[name] for name in LOSS_TERMS])
     return (torch.stack(losses) * w).sum() / w.sum()
 
 

@@ -104,13 +104,24 @@ def test_token_shares_follow_the_merged_token_order():
 
 def test_attribute_weights_default_to_one_and_name_a_bad_key():
     weights = P.attribute_weights({"attribute_weights": {"health": 6}})
-    assert list(weights) == [*P.ATTRIBUTES, "tissue"]
+    assert list(weights) == list(P.LOSS_TERMS) == [*P.ATTRIBUTES, "tissue"]
     assert weights["health"] == 6 and {v for k, v in weights.items() if k != "health"} == {1}
     assert P.attribute_weights({}) == dict.fromkeys(weights, 1.0)
     with pytest.raises(ValueError, match="attribute_weights.*'colour'"):
         P.attribute_weights({"attribute_weights": {"colour": 2}})
     with pytest.raises(ValueError, match="not all 0"):
         P.attribute_weights({"attribute_weights": dict.fromkeys(weights, 0)})
+
+
+def test_the_schema_names_every_loss_term():
+    import yaml
+
+    from coralplan.layout import REPO_ROOT
+
+    schema = yaml.safe_load((REPO_ROOT / "workflow/schemas/planner.schema.yaml").read_text())
+    weights = schema["properties"]["pretrain"]["properties"]["attribute_weights"]
+    assert list(weights["properties"]) == list(P.LOSS_TERMS)
+    assert set(weights["default"]) <= set(P.LOSS_TERMS)
 
 
 def test_attribute_loss_is_the_weighted_mean_of_its_terms():
@@ -125,7 +136,7 @@ def test_attribute_loss_is_the_weighted_mean_of_its_terms():
     labels = {name: np.arange(3) % len(c) for name, c in P.ATTRIBUTES.items()}
     shares = np.full((12, len(P.TISSUE_CLASSES)), 1 / len(P.TISSUE_CLASSES), np.float32)
     idx = np.arange(3)
-    names = [*P.ATTRIBUTES, "tissue"]
+    names = list(P.LOSS_TERMS)
     alone = {
         name: float(
             P.attribute_loss(
