@@ -336,7 +336,9 @@ def test_targets_table_prints_every_cell_header_and_caption():
     ]
 
 
-def test_targets_table_one_cohort_and_planners_in_config_order():
+def test_targets_table_one_cohort_planners_in_config_order_and_errors():
+    """One cohort is enough; planners keep the config's order (not the alphabet's); no
+    cohort, or cohorts over different episodes, are errors naming the table."""
     ref = _by_level([1, 0, 1, 1])
     one = rescore.targets_table([("reference", "reference", ref)], {})
     assert one.columns[2:] == [f"Executor only (reference): {g}" for g in
@@ -349,3 +351,6 @@ def test_targets_table_one_cohort_and_planners_in_config_order():
     ]
     with pytest.raises(ValueError, match=r"^execution_targets: no cohort given$"):
         rescore.targets_table([], {})
+    msg = r"^execution_targets: cohort 'b' holds other episodes$"
+    with pytest.raises(ValueError, match=msg):
+        rescore.targets_table([("z", "adapter", ref), ("b", "adapter", ref.iloc[1:])], {})
