@@ -1,7 +1,11 @@
 """Rescoring of frozen sim logs: same numbers as metrics.score_episode, tables written."""
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from coralplan import io, tables
@@ -354,3 +358,128 @@ def test_targets_table_one_cohort_planners_in_config_order_and_errors():
     msg = r"^execution_targets: cohort 'b' holds other episodes$"
     with pytest.raises(ValueError, match=msg):
         rescore.targets_table([("z", "adapter", ref), ("b", "adapter", ref.iloc[1:])], {})
+
+
+def test_episode_meta_from_the_footer_or_an_open_schema(tmp_path):
+    """The metadata the runner wrote, read from the file's footer or from an arrow schema
+    already open; a Parquet file without it is no episode log (named in the error)."""
+    path = synthetic_log(tmp_path / "U1.parquet", "U1", None, "survey")
+    meta = rescore.episode_meta(path)
+    assert (meta["episode_id"], meta["labelled"], meta["reference_primitive"]) == (
+        "U1",
+        False,
+        None,
+    )
+    assert rescore.episode_meta(path, pq.read_schema(path)) == meta
+    other = tmp_path / "other.parquet"
+    pq.write_table(pa.table({"x": [1]}), other)
+    with pytest.raises(ValueError) as err:
+        rescore.episode_meta(other)
+    assert str(err.value) == f"{other}: no 'coralplan.episode' metadata; not an episode log"
+
+
+def test_load_episode_names_the_file_it_cannot_score(tmp_path):
+    """A log without the episode metadata, or without a column scoring reads, is an
+    error naming the file (and the missing columns), not a pyarrow error."""
+    other = tmp_path / "other.parquet"
+    pq.write_table(pa.table({"x": [1]}), other)
+    with pytest.raises(ValueError) as err:
+        rescore.load_episode(other)
+    assert str(err.value) == f"{other}: no 'coralplan.episode' metadata; not an episode log"
+    short = tmp_path / "short.parquet"
+    io.write_parquet(short, pa.table({"valid": [True], "distance_m": [0.3]}),
+                     metadata={"episode": {"episode_id": "E"}})  # fmt: skip
+    with pytest.raises(ValueError) as err:
+        rescore.load_episode(short)
+    missing = ["post_transient", "azimuth_deg", "survey_s_m", "mask_h", "mask_w", "obs_rle",
+               "ref_rle"]  # fmt: skip
+    assert str(err.value) == f"{short}: episode log lacks columns {missing}"
+
+
+def test_score_cached_keeping_and_executability_rules():
+    """One contract row per episode, its conditions copied from the log; the criteria's
+    IoU threshold decides K; K = 0 with no evaluated frame; a
+    non-executable plan has no executed primitive, so no coverage and O = 0 (S still
+    counts the selection), whatever its log names."""
+    main = metrics.Criteria.from_config(config()["scoring"])
+    meta = dict(episode_id="e", reference_primitive="patch", predicted_primitive="patch",
+                executed_primitive="patch", executable=True, accepted=True, target="T2",
+                turbidity="high", lighting="lamps")  # fmt: skip
+    held = {"distance_m": np.full(2, 0.30)}
+    ep = rescore.EpisodeCache(meta, held, np.array([0.6, 1.0]), 2)
+    out = rescore.score_cached(ep, dataclasses.replace(main, iou_threshold=0.9, name="X"))
+    assert list(out) == rescore.SCORE_COLUMNS
+    assert [out[c] for c in ("setting", "target", "turbidity", "lighting", "K")] == [
+        "X", "T2", "high", "lamps", 0.5
+    ]  # fmt: skip
+    none = rescore.EpisodeCache(meta, {"distance_m": np.zeros(0)}, np.zeros(0), 3)
+    out = rescore.score_cached(none, main)
+    assert (out["K"], out["keeping_pass"], out["n_scored"], out["n_frames"]) == (0.0, False, 0, 3)
+    stuck = rescore.EpisodeCache({**meta, "executable": False}, held, np.ones(2), 2)
+    out = rescore.score_cached(stuck, main)
+    assert (out["executed_primitive"], out["executable"], out["coverage_pass"]) == (
+        None, False, False
+    )  # fmt: skip
+    assert np.isnan(out["coverage_measure"]) and (out["S"], out["O"], out["J"]) == (1, 0, 0)
+
+
+def test_a_recording_is_labelled_unless_it_says_otherwise():
+    """Logs without a `labelled` key (the hardware merge) count as labelled."""
+    assert rescore.is_labelled({}) is True
+    assert rescore.is_labelled({"labelled": False}) is False
+
+
+def test_score_all_orders_by_reference_primitive_then_episode(tmp_path):
+    """Rows follow the vocabulary's primitive order (orbit, patch, survey), then episode
+    id; no episode gives an empty frame with the contract's columns."""
+    specs = [("a", "survey"), ("b", "orbit"), ("c", "patch"), ("d", "orbit")]
+    eps = [rescore.load_episode(synthetic_log(tmp_path / f"{e}.parquet", e, r, r))
+           for e, r in specs]  # fmt: skip
+    crit = metrics.Criteria.from_config(config()["scoring"])
+    scores = rescore.score_all(eps, crit)
+    assert list(scores["episode_id"]) == ["b", "d", "c", "a"]
+    assert list(scores.index) == [0, 1, 2, 3]
+    assert list(scores["setting"]) == ["Main"] * 4
+    empty = rescore.score_all([], crit)
+    assert list(empty.columns) == rescore.SCORE_COLUMNS and len(empty) == 0
+
+
+def test_unlabelled_listing_and_write_csv(tmp_path):
+    """One row per unlabelled recording (a key its metadata lacks is empty), written
+    under the provenance header with floats to six significant digits."""
+    metas = [
+        dict(episode_id="U1", target="T1", turbidity="clear", lighting="lamps", task_text="x",
+             predicted_primitive="survey", executed_primitive="survey", executable=True,
+             planner="p"),
+        dict(episode_id="U2", executable=False),
+    ]  # fmt: skip
+    listing = rescore.unlabelled_listing(metas)
+    assert list(listing.columns) == ["episode_id", "target", "turbidity", "lighting",
+                                     "task_text", "predicted_primitive", "executed_primitive",
+                                     "executable"]  # fmt: skip
+    assert listing.iloc[0].tolist() == ["U1", "T1", "clear", "lamps", "x", "survey", "survey",
+                                        True]  # fmt: skip
+    second = listing.iloc[1]
+    assert (second["episode_id"], second["executable"]) == ("U2", False)
+    assert second.drop(["episode_id", "executable"]).isna().all()
+    assert list(rescore.unlabelled_listing([]).columns) == list(listing.columns)
+    path = tmp_path / "out.csv"
+    frame = pd.DataFrame({"group": ["Orbit"], "mean_K": [0.123456789], "n": [3], "d": [1.5e-7]})
+    rescore.write_csv(path, frame, {"config_hash": "abc", "inputs": ["a", "b"]})
+    assert path.read_bytes() == (
+        b'# config_hash: abc\n# inputs: ["a", "b"]\ngroup,mean_K,n,d\nOrbit,0.123457,3,1.5e-07\n'
+    )
+
+
+def test_assumption_value_labels():
+    """How the assumptions table prints a value: JSON-like booleans and lists, floats
+    in the shortest `g` form."""
+    assert [rescore._label(v) for v in (True, False, 0.25, 2.0, 3, "x", [0.5, True])] == [
+        "true",
+        "false",
+        "0.25",
+        "2",
+        "3",
+        "x",
+        "[0.5, true]",
+    ]
