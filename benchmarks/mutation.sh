@@ -21,7 +21,7 @@ children=${MUTATION_CHILDREN:-1}
 
 declare -A TESTS=(
   [coralplan/scoring/metrics.py]="tests/scoring/test_metrics.py tests/report/test_known_answers.py"
-  [coralplan/scoring/rescore.py]="tests/scoring/test_rescore.py tests/scoring/test_margins.py tests/scoring/test_metrics.py tests/report/test_known_answers.py"
+  [coralplan/scoring/rescore.py]="tests/scoring/test_rescore.py tests/scoring/test_margins.py tests/scoring/test_metrics.py tests/scoring/test_targets_table.py tests/scoring/test_assumptions_table.py tests/report/test_known_answers.py"
   [coralplan/hardware/paired.py]="tests/hardware/test_paired.py tests/report/test_known_answers.py"
   [coralplan/planner/parser.py]="tests/planner/test_parser.py"
   [coralplan/planner/metrics.py]="tests/planner/test_metrics.py tests/planner/test_scores.py"
@@ -49,18 +49,21 @@ source_paths = ["coralplan"]
 only_mutate = ["$module"]
 also_copy = ["resources", "config", "workflow"]
 pytest_add_cli_args_test_selection = [$(toml_list ${TESTS[$module]})]
+# A worker forked from mutmut's process hangs in a MuJoCo episode test until it times
+# out, which would count as a kill; a fork server's workers start clean.
+process_isolation = "forkserver"
 EOF
   echo "== mutmut on $module ($(date -u +%H:%M:%S); log: $dir/run.log)"
   start=$SECONDS
   # PYTHONPATH would import the checkout instead of mutmut's mutated copy.
   (cd "$dir" && env -u PYTHONPATH MUJOCO_GL="${MUJOCO_GL:-egl}" OMP_NUM_THREADS=1 \
-    "$root/.venv/bin/mutmut" run --max-children "$children") >"$dir/run.log" 2>&1 || {
+    "$root/.venv/bin/python" -m mutmut run --max-children "$children") >"$dir/run.log" 2>&1 || {
     echo "mutation: mutmut failed on $module (see $dir/run.log)" >&2
     tail -20 "$dir/run.log" >&2
     exit 1
   }
-  (cd "$dir" && env -u PYTHONPATH "$root/.venv/bin/mutmut" export-cicd-stats >/dev/null)
-  (cd "$dir" && env -u PYTHONPATH "$root/.venv/bin/mutmut" results) | grep -v ': killed$' >"$dir/survivors.txt" || true
+  (cd "$dir" && env -u PYTHONPATH "$root/.venv/bin/python" -m mutmut export-cicd-stats >/dev/null)
+  (cd "$dir" && env -u PYTHONPATH "$root/.venv/bin/python" -m mutmut results) | grep -v ': killed$' >"$dir/survivors.txt" || true
   line=$("$root/.venv/bin/python" - "$dir/mutants/mutmut-cicd-stats.json" "$module" $((SECONDS - start)) <<'PY'
 import json
 import sys
