@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import itertools
+import json
 import math
+import warnings
 from fractions import Fraction
 
 import numpy as np
@@ -97,6 +99,12 @@ def test_mmrv_equals_a_brute_force_of_its_definition(case):
     sim_k, hw_k = [a for a, _ in pairs_k], [b for _, b in pairs_k]
     got = PD.mmrv([k / n for k in sim_k], [k / n for k in hw_k])
     assert got == pytest.approx(float(_mmrv_brute_force(sim_k, hw_k, n)), abs=1e-12)
+
+
+def test_mmrv_of_no_targets_is_nan_without_a_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert math.isnan(PD.mmrv([], []))
 
 
 def test_mmrv_needs_one_rate_per_target_on_both_platforms():
@@ -284,6 +292,11 @@ def test_paired_table_every_cell():
     ]
     bold = {r.cells[0]: r.bold for r in table.rows if hasattr(r, "cells")}
     assert bold["Joint (J)"] == (0, 1, 2) and bold["Observation (O)"] == ()
+    assert table.notes == (
+        "Every hardware recording scored here passed the merge's checks "
+        "(hardware.merge: mocap streams cover its frames, enough valid post-transient "
+        "frames; see the merge report): none scores K = 0 for want of scored frames.",
+    )
 
 
 def test_agreement_table_every_cell():
@@ -334,24 +347,34 @@ def test_keeping_coverage_csv(tmp_path):
     assert lines[: lines.index(body[0])] == ["# config_hash: abc", "# hardware_label: HW"]
 
 
+def _pair_logs(tmp_path, m, kept, **meta_update):
+    """Synthetic logs of both sides of each pair of manifest `m`: `kept(side, i)` of 20
+    frames of pair i keep the target; the metadata is `_meta`'s, updated."""
+    from coralplan import io
+    from tests.sim.synthlogs import synthetic_log
+
+    paths = {"hw": [], "sim": []}
+    for side in ("hw", "sim"):
+        for i, (eid, meta) in enumerate(_meta(m, side).items()):
+            path = synthetic_log(
+                tmp_path / f"{eid}.parquet", eid, "patch", "patch", kept=kept(side, i)
+            )
+            table = io.read_parquet(path)
+            episode = io.read_parquet_metadata(path)["episode"]
+            meta = {**episode, **meta, **meta_update, "episode_id": eid}
+            io.write_parquet(path, table, metadata={"episode": meta})
+            paths[side].append(path)
+    return paths
+
+
 def test_score_pairs_scores_both_sides_of_each_pair(tmp_path):
     """score_pairs links the manifest's pairs to their logs and scores each side with
     score_episode: here every hardware log keeps the target in 15 of 20 frames (K = 0.75
     < 0.8), every simulated one in 16 (K = 0.8, kept)."""
     from coralplan import io
-    from tests.sim.synthlogs import synthetic_log
 
     m = pairs.design_manifest(_config(1))
-    paths = {"hw": [], "sim": []}
-    for side, kept in (("hw", 15), ("sim", 16)):
-        for eid, meta in _meta(m, side).items():
-            path = synthetic_log(tmp_path / f"{eid}.parquet", eid, "patch", "patch", kept=kept)
-            table = io.read_parquet(path)
-            episode = io.read_parquet_metadata(path)["episode"]
-            io.write_parquet(
-                path, table, metadata={"episode": {**episode, **meta, "episode_id": eid}}
-            )
-            paths[side].append(path)
+    paths = _pair_logs(tmp_path, m, lambda side, i: 15 if side == "hw" else 16)
     scores = PD.score_pairs(m, paths["hw"], paths["sim"], metrics_main())
     assert list(scores["pair_id"]) == list(m["pair_id"])
     assert (scores["sim_K"] == 0.8).all() and (scores["hw_K"] == 0.75).all()
@@ -398,6 +421,13 @@ def test_agreement_table_edge_cases():
     assert PD.agreement_table(_edge_scores(), "HW").name == "paired_agreement"
 
 
+def test_target_rows_drop_only_the_t_of_a_target_name():
+    table = PD.paired_table(_scores([1, 0], [1, 1], ["X1", "T4"]), "HW")
+    names = [r.cells[0] for r in table.rows if hasattr(r, "cells")]
+    by_target = [n for n in names if n.startswith("Target ") and n != "Target keeping"]
+    assert by_target == ["Target 4", "Target X1"]
+
+
 def test_table_iv_caption():
     assert PD.paired_table(_edge_scores(), "HW").caption == (
         "Selection and observation outcomes in 3 matched simulation--hardware pairs; "
@@ -425,6 +455,14 @@ def test_kappa_and_correlation_edge_cases():
     x, y = np.array([0.0, 1.0, 1.0]), np.array([0.0, 1.0, 0.5])
     assert PD._corr(stats.pearsonr, x, y) == pytest.approx(0.8660254)
     assert PD._corr(stats.pearsonr, y, x) == pytest.approx(0.8660254)
+    # One platform's rates constant: NaN by the guard, without scipy's
+    # ConstantInputWarning in the job log.
+    flat, spread = np.array([0.5, 0.5, 0.5]), np.array([0.0, 0.5, 1.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for fn in (stats.pearsonr, stats.spearmanr):
+            assert math.isnan(PD._corr(fn, flat, spread))
+            assert math.isnan(PD._corr(fn, spread, flat))
 
 
 def test_executed_primitive_detail_names_a_side_that_executed_nothing():
@@ -433,3 +471,113 @@ def test_executed_primitive_detail_names_a_side_that_executed_nothing():
     s["sim_executable"] = [False]
     rows = {r.cells[0]: r.cells[1:] for r in PD.agreement_table(s, "HW").rows}
     assert rows["Executed primitive identical"] == ["0.0 (0/1)", "sim / hw none / orbit: 1"]
+
+
+def _run_config():
+    """The pairs of `_config(1)` scored under a main setting named 'Loose' whose K
+    threshold (0.75) differs from the default's 0.8, so the scores show that run_paired
+    scored with the config's criteria."""
+    cfg = _config(1)
+    cfg["scoring"] = {
+        "iou_threshold": 0.5, "keeping_threshold": 0.75, "orbit_min_span_deg": 150.0,
+        "patch_standoff_m": 0.30, "main_setting": "Loose",
+        "settings": {"Loose": {"patch_min_fraction": 0.8, "patch_tolerance_m": 0.05,
+                               "survey_min_span_m": 3.5},
+                     "Tight": {"patch_min_fraction": 1.0, "patch_tolerance_m": 0.0,
+                               "survey_min_span_m": 9.0}},
+    }  # fmt: skip
+    return cfg
+
+
+def _run(tmp_path, cfg, m, paths):
+    manifest = tmp_path / "manifest.csv"
+    manifest.write_text(m.to_csv(index=False, lineterminator="\n"))
+    out = tmp_path / "out"
+    scores = PD.run_paired(
+        cfg, manifest, paths["hw"], paths["sim"], out / "paired_scores.parquet",
+        out / "paired", out / "paired_agreement", out / "paired_kc.csv",
+    )  # fmt: skip
+    return scores, out
+
+
+def test_run_paired_writes_the_scores_tables_and_counts(tmp_path):
+    """Every pair executes patch (standoff held in every frame: coverage passes); the
+    simulated side keeps the target in 16 of 20 frames (K = 0.8), the hardware side in
+    15 (K = 0.75, kept at the config's threshold 0.75) in pairs 1, 3, ..., 11 and 14
+    (0.7, lost) in pairs 2, 4, ..., 12. S = 1 in the four patch-reference pairs P002,
+    P005, P008, P011; hardware J = 1 only in P005 and P011."""
+    from coralplan import io
+    from coralplan import tables as T
+    from coralplan.provenance import provenance
+
+    cfg = _run_config()
+    m = pairs.design_manifest(cfg)
+    paths = _pair_logs(
+        tmp_path / "logs", m, lambda side, i: 16 if side == "sim" else (15 if i % 2 == 0 else 14),
+        predicted_primitive="patch", executed_primitive="patch", accepted=True,
+    )  # fmt: skip
+    scores, out = _run(tmp_path, cfg, m, paths)
+    label = PD.EMULATED_LABEL
+    prov = provenance(cfg, hardware_platform=label, criteria="Loose")
+    assert sorted(p.name for p in out.iterdir()) == [
+        "paired.csv", "paired.md", "paired.tex", "paired_agreement.csv",
+        "paired_agreement.md", "paired_kc.csv", "paired_scores.parquet",
+    ]  # fmt: skip
+    # The scores: one row per manifest pair, scored under the config's 'Loose' criteria.
+    assert list(scores["pair_id"]) == list(m["pair_id"])
+    assert list(scores["hw_keeping_pass"]) == [True, False] * 6
+    assert scores["sim_O"].tolist() == [1] * 12
+    assert scores["hw_J"].tolist() == [0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0]
+    assert io.read_parquet_metadata(out / "paired_scores.parquet") == {
+        "paired": {"hardware_label": label},
+        "provenance": json.loads(json.dumps(prov)),
+    }
+    pd.testing.assert_frame_equal(io.read_parquet(out / "paired_scores.parquet"), scores)
+    # Table IV in three formats and the agreement table in two, stamped with `prov`.
+    table = PD.paired_table(scores, label)
+    for suffix, render in ((".tex", T.render_tex), (".md", T.render_md), (".csv", T.render_csv)):
+        assert (out / "paired").with_suffix(suffix).read_text() == render(table, prov)
+    agree = PD.agreement_table(scores, label)
+    for suffix, render in ((".md", T.render_md), (".csv", T.render_csv)):
+        assert (out / "paired_agreement").with_suffix(suffix).read_text() == render(agree, prov)
+    md = (out / "paired.md").read_text().splitlines()
+    assert "| Target keeping | 100.0 (12/12) | 50.0 (6/12) | 50.0 (6/12) |" in md
+    assert "| Selection (S) | 33.3 (4/12) | 33.3 (4/12) | 100.0 (12/12) |" in md
+    assert "| Observation (O) | 100.0 (12/12) | 50.0 (6/12) | 50.0 (6/12) |" in md
+    assert "| **Joint (J)** | **33.3 (4/12)** | **16.7 (2/12)** | 83.3 (10/12) |" in md
+    assert "<!-- criteria: Loose -->" in md
+    assert f"<!-- hardware_platform: {label} -->" in md
+    kc = (out / "paired_kc.csv").read_text()
+    assert kc.endswith(
+        "both_pass,True,True,Observation complete,12,6,Emulated hardware (pool twin)\n"
+        "keeping_only,True,False,Insufficient coverage,0,0,Emulated hardware (pool twin)\n"
+        "coverage_only,False,True,Target-keeping failure,0,6,Emulated hardware (pool twin)\n"
+        "neither,False,False,Both criteria fail,0,0,Emulated hardware (pool twin)\n"
+    )
+    assert kc.startswith(T.csv_provenance_header({**prov, "hardware_label": label}))
+
+
+def test_run_paired_reads_the_manifest_as_written(tmp_path):
+    """Physical logs (every hardware episode says `platform: hardware`) are labelled as a
+    physical ROV; an empty manifest cell is missing, but a layout id that pandas would
+    read as missing by default ('NA') is the text the operator wrote."""
+    from coralplan import io
+
+    cfg = _run_config()
+    m = pairs.design_manifest(cfg).iloc[:3].copy()
+    m["layout_id"] = ["NA", "pool-a/T1-r1", "None"]
+    m["repetition"] = [1, None, 3]  # a recording whose manifest gives no repetition
+    paths = _pair_logs(tmp_path / "logs", m, lambda side, i: 20)
+    for path in paths["hw"]:
+        meta = io.read_parquet_metadata(path)["episode"]
+        io.write_parquet(
+            path, io.read_parquet(path), metadata={"episode": {**meta, "platform": "hardware"}}
+        )
+    scores, out = _run(tmp_path, cfg, m, paths)
+    assert scores["layout_id"].tolist() == ["NA", "pool-a/T1-r1", "None"]
+    assert scores["repetition"].isna().tolist() == [False, True, False]
+    assert scores["repetition"].iloc[[0, 2]].tolist() == [1, 3]
+    assert io.read_parquet_metadata(out / "paired_scores.parquet")["paired"] == {
+        "hardware_label": PD.PHYSICAL_LABEL
+    }
+    assert "| Outcome | Simulation | Physical ROV | Agreement |" in (out / "paired.md").read_text()
