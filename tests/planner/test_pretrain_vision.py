@@ -141,7 +141,7 @@ def test_attribute_loss_is_the_weighted_mean_of_its_terms():
         name: float(
             P.attribute_loss(
                 heads, tokens, labels, idx, shares, {**dict.fromkeys(names, 0.0), name: 1.0}
-            )
+            ).detach()
         )
         for name in names
     }
@@ -149,10 +149,10 @@ def test_attribute_loss_is_the_weighted_mean_of_its_terms():
     health = torch.nn.functional.cross_entropy(
         heads["health"](pooled), torch.as_tensor(labels["health"])
     )
-    assert alone["health"] == pytest.approx(float(health))
+    assert alone["health"] == pytest.approx(float(health.detach()))
     weights = {**dict.fromkeys(names, 1.0), "health": 6.0}
     expected = sum(weights[n] * alone[n] for n in names) / sum(weights.values())
-    got = float(P.attribute_loss(heads, tokens, labels, idx, shares, weights))
+    got = float(P.attribute_loss(heads, tokens, labels, idx, shares, weights).detach())
     assert got == pytest.approx(expected, rel=1e-6)
     assert got != pytest.approx(float(np.mean(list(alone.values()))), rel=1e-3)
 
